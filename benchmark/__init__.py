@@ -1,0 +1,1 @@
+"""gslbench's harness: config, benchmark matrix, runner, results store, reports, perf and the CLI."""

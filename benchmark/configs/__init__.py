@@ -1,0 +1,1 @@
+"""Benchmark configs shipped with gslbench (``paper.toml``, ``quick.toml``, ...)."""

@@ -1,0 +1,128 @@
+"""The generated dataset, the per-set ``Run`` that methods see, and the npz exchange format."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from datasets.errors import InputError
+
+
+@dataclass(frozen=True)
+class Run:
+    """One data set as the robot knows it: what a method may use, never the true poses.
+
+    Attributes
+    ----------
+    points : ndarray of shape (n_points, 2)
+        Mapped sonar points in the dead-reckoning frame, before gross shifting, in firing order.
+    poses_dr : ndarray of shape (n_firings, 3)
+        Dead-reckoned x, y, heading (rad) of every firing; the first is the start pose.
+    point_pose : ndarray of shape (n_points,)
+        For each point, the row of ``poses_dr`` of the firing that made it.
+    """
+
+    points: np.ndarray
+    poses_dr: np.ndarray
+    point_pose: np.ndarray
+
+
+_ARRAYS = ("points", "offsets", "point_pose", "poses_true", "poses_dr", "pose_offsets", "labels", "split", "rooms", "images")
+
+
+@dataclass
+class Dataset:
+    """Every data set of a spec, stored flat as in the npz exchange format of DESIGN.md.
+
+    Attributes
+    ----------
+    points : ndarray of shape (N, 2), float64
+        All mapped points, dead-reckoning frame, before gross shifting.
+    offsets : ndarray of shape (n_sets + 1,), int64
+        Set i is ``points[offsets[i]:offsets[i + 1]]``.
+    point_pose : ndarray of shape (N,), int64
+        Global index into the pose arrays of the firing behind each point.
+    poses_true, poses_dr : ndarray of shape (M, 3), float64
+        Actual and dead-reckoned x, y, heading of every firing.
+    pose_offsets : ndarray of shape (n_sets + 1,), int64
+        Set i's firings are rows ``pose_offsets[i]:pose_offsets[i + 1]``.
+    labels : ndarray of shape (n_sets,), int64
+        Room index of each set.
+    split : ndarray of shape (n_sets,), str
+        ``"train"`` or ``"test"``.
+    rooms : ndarray of shape (n_rooms,), str
+        Room names, the class order.
+    images : ndarray of shape (n_sets, 29, 29), uint8
+        Gross-shifted, digitized characters (row 0 = south).
+    spec_json : str
+        The generating spec as canonical JSON.
+    """
+
+    points: np.ndarray
+    offsets: np.ndarray
+    point_pose: np.ndarray
+    poses_true: np.ndarray
+    poses_dr: np.ndarray
+    pose_offsets: np.ndarray
+    labels: np.ndarray
+    split: np.ndarray
+    rooms: np.ndarray
+    images: np.ndarray
+    spec_json: str
+
+    @property
+    def n_sets(self) -> int:
+        """Number of data sets (train and test)."""
+        return len(self.labels)
+
+    def indices(self, split: str) -> np.ndarray:
+        """Indices of the sets of one split (``"train"`` or ``"test"``)."""
+        return np.flatnonzero(self.split == split)
+
+    def run(self, i: int) -> Run:
+        """Set ``i`` as a :class:`Run` (points, dead-reckoned poses, local point-to-pose index)."""
+        p0, p1 = self.offsets[i], self.offsets[i + 1]
+        q0, q1 = self.pose_offsets[i], self.pose_offsets[i + 1]
+        return Run(
+            points=self.points[p0:p1],
+            poses_dr=self.poses_dr[q0:q1],
+            point_pose=self.point_pose[p0:p1] - q0,
+        )
+
+    def runs(self, split: str) -> list[Run]:
+        """The runs of one split, in set order."""
+        return [self.run(int(i)) for i in self.indices(split)]
+
+    def true_poses(self, i: int) -> np.ndarray:
+        """Actual poses of set ``i``'s firings, shape (n_firings, 3). For simulation checks only."""
+        return self.poses_true[self.pose_offsets[i] : self.pose_offsets[i + 1]]
+
+    def cloud(self, i: int) -> np.ndarray:
+        """Mapped points of set ``i``, shape (n_points, 2)."""
+        return self.points[self.offsets[i] : self.offsets[i + 1]]
+
+    # ------------------------------------------------------------------ npz
+    def save_npz(self, path: str | Path) -> None:
+        """Write the npz exchange file (readable with plain numpy, no pickle)."""
+        arrays = {name: getattr(self, name) for name in _ARRAYS}
+        arrays["split"] = arrays["split"].astype("U5")
+        arrays["rooms"] = arrays["rooms"].astype(str)
+        np.savez_compressed(path, spec=np.array(self.spec_json), **arrays)
+
+    @classmethod
+    def load_npz(cls, path: str | Path) -> "Dataset":
+        """Read a file written by :meth:`save_npz`."""
+        try:
+            with np.load(path, allow_pickle=False) as npz:
+                data = {name: npz[name] for name in _ARRAYS}
+                spec_json = str(npz["spec"])
+        except (OSError, KeyError, ValueError) as exc:
+            raise InputError(f"{path}: not a gslbench dataset file ({exc}); regenerate it with `gslbench generate`") from None
+        return cls(spec_json=spec_json, **data)
+
+    def spec_dict(self) -> dict:
+        """The generating spec as a dict."""
+        return json.loads(self.spec_json)

@@ -1,0 +1,1 @@
+"""The built-in rooms, one JSON room file each (package data)."""

@@ -1,0 +1,143 @@
+"""The method plugin interface and the entry-point registry (DESIGN.md, "Method interface").
+
+A method sees what the robot knows (a :class:`datasets.dataset.Run` per data set: the mapped
+points and the dead-reckoned pose of the firing behind each point), never the true poses.
+The harness drives every method through the same timed phases:
+
+1. ``prepare(runs)`` -- method-specific preprocessing, timed as *preprocessing*;
+2. ``fit(X, y)`` -> self;
+3. ``predict(X)`` -> labels;
+4. ``synapses()`` -> :class:`Synapses` or ``None`` (unknown).
+
+:class:`ImageMethod` (gross shifting + digitization) and :class:`CloudMethod` (gross shifting)
+provide ``prepare`` so that a plugin author writes only ``fit`` and ``predict``.
+
+Methods are found through the entry-point group ``gslbench.methods`` (gslbench's own included),
+loaded lazily; a plugin that fails to import gives a warning naming it, the others still load.
+"""
+
+from __future__ import annotations
+
+import inspect
+import warnings
+from dataclasses import dataclass, field
+from importlib.metadata import EntryPoint, entry_points
+from typing import Any, Sequence
+
+import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin
+
+from datasets.characters import IMAGE_SHAPE, gross_shift, room_character
+from datasets.dataset import Run
+
+ENTRY_POINT_GROUP = "gslbench.methods"
+
+
+@dataclass(frozen=True)
+class Synapses:
+    """Size of a trained method, counted as the paper and LeCun count it.
+
+    Attributes
+    ----------
+    connections : int
+        Weights between neurons, biases excluded (the paper's "synapses"; shared weights
+        counted once per connection they make).
+    free_parameters : int
+        Distinct trainable values, biases included.
+    layers : dict
+        Per-layer breakdown, ``{layer name: {"connections": int, "free_parameters": int}}``.
+    """
+
+    connections: int
+    free_parameters: int
+    layers: dict[str, dict[str, int]] = field(default_factory=dict)
+
+
+class Method(ClassifierMixin, BaseEstimator):
+    """Base of every gslbench method: a scikit-learn classifier with a ``prepare`` phase.
+
+    Subclasses store their parameters unchanged in ``__init__`` (scikit-learn convention),
+    learn attributes ending in ``_`` in ``fit``, and return ``self`` from ``fit``.
+    """
+
+    def prepare(self, runs: Sequence[Run]) -> Any:
+        """Turn runs into this method's input ``X`` (timed as preprocessing)."""
+        raise NotImplementedError
+
+    def fit(self, X: Any, y: np.ndarray) -> "Method":
+        """Learn the rooms from prepared training sets ``X`` with labels ``y``."""
+        raise NotImplementedError
+
+    def predict(self, X: Any) -> np.ndarray:
+        """Room label of each prepared set in ``X``."""
+        raise NotImplementedError
+
+    def synapses(self) -> Synapses | None:
+        """Connections and free parameters of the fitted method, or ``None`` if unknown."""
+        return None
+
+    @classmethod
+    def invalid_reason(cls, params: dict[str, Any]) -> str | None:
+        """Why a cell with these params cannot run (the harness then skips it), or ``None``."""
+        return None
+
+
+class ImageMethod(Method):
+    """A method on 29 x 29 room characters: ``prepare`` = gross shifting + digitization (§4.3)."""
+
+    def prepare(self, runs: Sequence[Run]) -> np.ndarray:
+        """Images of shape (n_sets, 29, 29), float32 in {0, 1}."""
+        images = np.zeros((len(runs), *IMAGE_SHAPE), dtype=np.float32)
+        for i, run in enumerate(runs):
+            images[i] = room_character(run.points)[0]
+        return images
+
+
+class CloudMethod(Method):
+    """A method on point clouds: ``prepare`` = gross shifting (§4.3)."""
+
+    def prepare(self, runs: Sequence[Run]) -> list[np.ndarray]:
+        """A list of gross-shifted clouds, each of shape (n_i, 2)."""
+        return [gross_shift(run.points) for run in runs]
+
+
+# ---------------------------------------------------------------------- registry
+def method_entry_points() -> dict[str, EntryPoint]:
+    """Registered methods by name (not imported yet), sorted by name."""
+    eps = entry_points(group=ENTRY_POINT_GROUP)
+    return {ep.name: ep for ep in sorted(eps, key=lambda e: e.name)}
+
+
+def load_method(name: str) -> type[Method]:
+    """Import and return the class registered as ``name``.
+
+    Raises
+    ------
+    KeyError
+        If no method of that name is registered (the message lists the known names).
+    """
+    eps = method_entry_points()
+    if name not in eps:
+        raise KeyError(f"unknown method {name!r}; registered methods: {', '.join(eps) or 'none'}")
+    return eps[name].load()
+
+
+def load_all_methods() -> dict[str, type[Method]]:
+    """Every method that imports; each broken plugin gives one warning naming it."""
+    loaded: dict[str, type[Method]] = {}
+    for name, ep in method_entry_points().items():
+        try:
+            loaded[name] = ep.load()
+        except Exception as exc:  # noqa: BLE001 -- a broken plugin must not stop the others
+            warnings.warn(f"gslbench method plugin {name!r} ({ep.value}) failed to load: {exc}", stacklevel=2)
+    return loaded
+
+
+def method_parameters(cls: type) -> dict[str, Any]:
+    """Constructor parameters of a method class and their defaults (``inspect.Parameter.empty`` if none)."""
+    sig = inspect.signature(cls.__init__)
+    return {
+        p.name: p.default
+        for p in sig.parameters.values()
+        if p.name != "self" and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
+    }
