@@ -59,6 +59,10 @@ class Dataset:
         Gross-shifted, digitized characters (row 0 = south).
     spec_json : str
         The generating spec as canonical JSON.
+    points_true : ndarray of shape (N, 2), float64, optional
+        Where each point would be mapped without corruption: the actual pose, the true range
+        R_calc on the transducer axis. For simulation checks (the misplacement of the mapped
+        points); stored in the npz as an extra array ``points_true`` when present.
     """
 
     points: np.ndarray
@@ -72,6 +76,7 @@ class Dataset:
     rooms: np.ndarray
     images: np.ndarray
     spec_json: str
+    points_true: np.ndarray | None = None
 
     @property
     def n_sets(self) -> int:
@@ -110,6 +115,8 @@ class Dataset:
         arrays = {name: getattr(self, name) for name in _ARRAYS}
         arrays["split"] = arrays["split"].astype("U5")
         arrays["rooms"] = arrays["rooms"].astype(str)
+        if self.points_true is not None:
+            arrays["points_true"] = self.points_true
         np.savez_compressed(path, spec=np.array(self.spec_json), **arrays)
 
     @classmethod
@@ -119,6 +126,7 @@ class Dataset:
             with np.load(path, allow_pickle=False) as npz:
                 data = {name: npz[name] for name in _ARRAYS}
                 spec_json = str(npz["spec"])
+                data["points_true"] = npz["points_true"] if "points_true" in npz.files else None
         except (OSError, KeyError, ValueError) as exc:
             raise InputError(f"{path}: not a gslbench dataset file ({exc}); regenerate it with `gslbench generate`") from None
         return cls(spec_json=spec_json, **data)

@@ -81,11 +81,14 @@ class ExplorationSpec:
         Shortest straight leg between waypoints.
     fire_every_m : float
         Distance travelled between two firings of the whole ring.
+    robot_radius_m : float
+        Radius of the disc robot: the planner keeps its whole disc clear of walls and furniture.
     """
 
     waypoints: int = 8
     min_leg_m: float = 1.0
     fire_every_m: float = 0.5
+    robot_radius_m: float = 0.25
 
 
 @dataclass(frozen=True)
@@ -106,6 +109,12 @@ class DatasetSpec:
     exploration : ExplorationSpec
     seed : int
         Seed of every random draw of the dataset.
+    test_furniture_shift_m : float
+        Test sets only: each obstacle is moved by a random offset of length up to this many
+        metres (kept inside the walls and clear of walls and other obstacles). The training
+        sets keep the room file's floor plan. 0 (the paper's static rooms, §5.3) by default.
+    test_furniture_remove : float
+        Test sets only: probability that each obstacle is removed. 0 by default.
     """
 
     rooms: str = "builtin"
@@ -117,6 +126,8 @@ class DatasetSpec:
     sonar: SonarSpec = field(default_factory=SonarSpec)
     exploration: ExplorationSpec = field(default_factory=ExplorationSpec)
     seed: int = 0
+    test_furniture_shift_m: float = 0.0
+    test_furniture_remove: float = 0.0
 
     # ------------------------------------------------------------------ hashing
     def to_dict(self) -> dict[str, Any]:
@@ -168,6 +179,12 @@ class DatasetSpec:
             kwargs["start_heading_error_deg"] = _number(
                 table["start_heading_error_deg"], f"{where}.start_heading_error_deg", 0.0, 180.0
             )
+        if "test_furniture_shift_m" in table:
+            kwargs["test_furniture_shift_m"] = _number(
+                table["test_furniture_shift_m"], f"{where}.test_furniture_shift_m", 0.0, 16.0
+            )
+        if "test_furniture_remove" in table:
+            kwargs["test_furniture_remove"] = _number(table["test_furniture_remove"], f"{where}.test_furniture_remove", 0.0, 1.0)
         if "rooms" in table:
             if not isinstance(table["rooms"], str) or not table["rooms"]:
                 raise InputError(f"{where}.rooms = {table['rooms']!r}: must be \"builtin\" or a folder of room files")
@@ -222,4 +239,6 @@ def _validate_exploration(e: ExplorationSpec, where: str) -> ExplorationSpec:
         raise InputError(f"{where}.min_leg_m = {e.min_leg_m}: must be >= 0")
     if e.fire_every_m <= 0:
         raise InputError(f"{where}.fire_every_m = {e.fire_every_m}: must be > 0")
+    if not 0 < e.robot_radius_m <= 1.0:
+        raise InputError(f"{where}.robot_radius_m = {e.robot_radius_m}: must be in (0, 1] metres")
     return e

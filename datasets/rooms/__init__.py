@@ -1,1 +1,232 @@
-"""The built-in rooms, one JSON room file each (package data)."""
+"""Room files (DESIGN.md "Room file"): loading, validation and the built-in room set.
+
+A room is a simple polygon of walls (``boundary``) and simple polygons of furniture or
+pillars (``obstacles``) inside it, in metres, fitting the paper's 16 m x 12.7 m problem space
+(§4). A folder of room files is a room set; the classes are its rooms in file-name order.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from datasets.characters import SPACE_HEIGHT_M, SPACE_WIDTH_M
+from datasets.errors import InputError
+from datasets.geometry import points_in_polygon, polygon_edges, segment_intersections, self_intersection, signed_area
+
+#: keys a room file may have; ``description`` is free text
+_REQUIRED = ("name", "boundary")
+_OPTIONAL = ("obstacles", "description")
+
+
+@dataclass(frozen=True, eq=False)
+class Room:
+    """A validated room.
+
+    Attributes
+    ----------
+    name : str
+    boundary : ndarray of shape (n, 2)
+        Wall polygon, counter-clockwise.
+    obstacles : tuple of ndarray of shape (m_i, 2)
+        Furniture polygons, counter-clockwise.
+    source : str
+        Where the room came from (file path or ``builtin:<file>``), for messages.
+    description : str
+    """
+
+    name: str
+    boundary: np.ndarray
+    obstacles: tuple[np.ndarray, ...] = ()
+    source: str = ""
+    description: str = field(default="", compare=False)
+
+    def polygons(self) -> list[np.ndarray]:
+        """Boundary first, then each obstacle."""
+        return [self.boundary, *self.obstacles]
+
+    def segments(self) -> np.ndarray:
+        """Every wall and obstacle edge, shape (n_segments, 4): ``x0, y0, x1, y1``."""
+        return np.vstack([polygon_edges(p) for p in self.polygons()])
+
+    def vertices(self) -> np.ndarray:
+        """Every corner (boundary and obstacle vertices), shape (n_vertices, 2)."""
+        return np.vstack(self.polygons())
+
+    def with_obstacles(self, obstacles: list[np.ndarray]) -> "Room":
+        """The same walls with other furniture (used for test-time furniture changes)."""
+        return Room(self.name, self.boundary, tuple(obstacles), self.source, self.description)
+
+
+# ---------------------------------------------------------------------------- loading
+def load_rooms(rooms: str | Path = "builtin") -> list[Room]:
+    """Load a room set: ``"builtin"`` or a folder of ``*.json`` room files (file-name order).
+
+    Raises
+    ------
+    InputError
+        The folder is missing or empty, a file is invalid, or two rooms share a name.
+    """
+    if str(rooms) == "builtin":
+        folder = resources.files(__name__)
+        files = sorted((f for f in folder.iterdir() if f.name.endswith(".json")), key=lambda f: f.name)
+        loaded = [parse_room(f.read_text(encoding="utf-8"), f"builtin:{f.name}") for f in files]
+    else:
+        path = Path(rooms)
+        if not path.is_dir():
+            raise InputError(f"rooms = {str(rooms)!r}: not a folder; give \"builtin\" or a folder of room JSON files")
+        files = sorted(path.glob("*.json"))
+        if not files:
+            raise InputError(f"{path}: no *.json room files in this folder; add room files or use \"builtin\"")
+        loaded = [load_room_file(f) for f in files]
+    seen: dict[str, str] = {}
+    for room in loaded:
+        if room.name in seen:
+            raise InputError(f"{room.source}: name: {room.name!r} is already used by {seen[room.name]}; give each room a unique name")
+        seen[room.name] = room.source
+    return loaded
+
+
+def load_room_file(path: str | Path) -> Room:
+    """Load and validate one room file (see :func:`parse_room`)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read the room file ({exc.__class__.__name__}: {exc}); check the path") from None
+    return parse_room(text, str(path))
+
+
+def find_room(room: str, rooms: str | Path = "builtin") -> tuple[Room, list[Room]]:
+    """A room by name in a room set, or from a room file path; also the set it belongs to.
+
+    Returns
+    -------
+    room : Room
+    room_set : list of Room
+        The set the room was found in (a set of one for a path).
+    """
+    if room.endswith(".json") or Path(room).is_file():
+        loaded = load_room_file(room)
+        return loaded, [loaded]
+    room_set = load_rooms(rooms)
+    for r in room_set:
+        if r.name == room:
+            return r, room_set
+    names = ", ".join(r.name for r in room_set)
+    raise InputError(f"room {room!r}: not in room set {str(rooms)!r}; choose one of: {names}")
+
+
+# ---------------------------------------------------------------------------- validation
+def parse_room(text: str, source: str) -> Room:
+    """Parse and validate the JSON text of a room file.
+
+    Parameters
+    ----------
+    text : str
+        The file's content.
+    source : str
+        File name used in error messages.
+
+    Raises
+    ------
+    InputError
+        One line: ``source: field: reason; fix``.
+    """
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{source}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg}); fix the syntax") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{source}: top level must be a JSON object with \"name\", \"boundary\" and \"obstacles\"")
+    for key in _REQUIRED:
+        if key not in data:
+            raise InputError(f"{source}: {key}: missing required field; add it (see the room format in DESIGN.md)")
+    unknown = sorted(set(data) - set(_REQUIRED) - set(_OPTIONAL))
+    if unknown:
+        raise InputError(f"{source}: {unknown[0]}: unknown field; allowed: {', '.join(_REQUIRED + _OPTIONAL)}")
+    name = data["name"]
+    if not isinstance(name, str) or not name.strip():
+        raise InputError(f"{source}: name: must be a non-empty string")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise InputError(f"{source}: description: must be a string")
+    boundary = _polygon(data["boundary"], source, "boundary")
+    raw_obstacles = data.get("obstacles", [])
+    if not isinstance(raw_obstacles, list):
+        raise InputError(f"{source}: obstacles: must be a list of polygons")
+    obstacles = [_polygon(o, source, f"obstacles[{i}]") for i, o in enumerate(raw_obstacles)]
+    _check_size(boundary, source)
+    for i, obstacle in enumerate(obstacles):
+        _check_inside(obstacle, boundary, source, f"obstacles[{i}]", "the boundary")
+    for i, a in enumerate(obstacles):
+        for j in range(i + 1, len(obstacles)):
+            _check_disjoint(a, obstacles[j], source, i, j)
+    return Room(name, boundary, tuple(obstacles), source, description)
+
+
+def _polygon(value: Any, source: str, where: str) -> np.ndarray:
+    """A validated simple polygon, returned counter-clockwise."""
+    if not isinstance(value, list) or len(value) < 3:
+        raise InputError(f"{source}: {where}: must be a list of at least 3 [x, y] vertices")
+    for k, v in enumerate(value):
+        if (
+            not isinstance(v, list) or len(v) != 2
+            or any(isinstance(c, bool) or not isinstance(c, (int, float)) for c in v)
+            or not all(np.isfinite(v))
+        ):
+            raise InputError(f"{source}: {where}[{k}] = {v!r}: a vertex must be [x, y] with finite numbers (metres)")
+    poly = np.array(value, dtype=np.float64)
+    step = np.hypot(*(np.roll(poly, -1, axis=0) - poly).T)
+    if np.any(step < 1e-6):
+        k = int(np.argmax(step < 1e-6))
+        raise InputError(f"{source}: {where}[{k}]: repeated vertex at ({poly[k, 0]:g}, {poly[k, 1]:g}); remove the duplicate")
+    area = signed_area(poly)
+    if np.linalg.matrix_rank(poly - poly[0], tol=1e-9) < 2:
+        raise InputError(f"{source}: {where}: polygon has zero area; its vertices must not all lie on one line")
+    crossing = self_intersection(poly)
+    if crossing is not None:
+        raise InputError(
+            f"{source}: {where}: polygon is self-intersecting at ({crossing[0]:.3g}, {crossing[1]:.3g}); fix the vertex order"
+        )
+    return poly if area > 0 else poly[::-1].copy()
+
+
+def _check_size(boundary: np.ndarray, source: str) -> None:
+    w, h = np.ptp(boundary, axis=0)
+    if w > SPACE_WIDTH_M or h > SPACE_HEIGHT_M:
+        raise InputError(
+            f"{source}: boundary: room is {w:.3g} m x {h:.3g} m, larger than the "
+            f"{SPACE_WIDTH_M:g} m x {SPACE_HEIGHT_M:g} m problem space (paper §4); shrink it"
+        )
+
+
+def _check_inside(inner: np.ndarray, outer: np.ndarray, source: str, where: str, what: str) -> None:
+    outside = ~points_in_polygon(inner, outer)
+    if np.any(outside):
+        k = int(np.argmax(outside))
+        raise InputError(f"{source}: {where}[{k}]: vertex ({inner[k, 0]:g}, {inner[k, 1]:g}) lies outside {what}; move it inside")
+    hit, point = segment_intersections(polygon_edges(inner), polygon_edges(outer))
+    if np.any(hit):
+        i, j = np.argwhere(hit)[0]
+        raise InputError(
+            f"{source}: {where}: polygon touches or crosses {what} at ({point[i, j, 0]:.3g}, {point[i, j, 1]:.3g}); "
+            "keep obstacles strictly inside"
+        )
+
+
+def _check_disjoint(a: np.ndarray, b: np.ndarray, source: str, i: int, j: int) -> None:
+    hit, point = segment_intersections(polygon_edges(a), polygon_edges(b))
+    if np.any(hit):
+        k, m = np.argwhere(hit)[0]
+        raise InputError(
+            f"{source}: obstacles[{j}]: touches or overlaps obstacles[{i}] at ({point[k, m, 0]:.3g}, {point[k, m, 1]:.3g}); "
+            "merge them into one polygon or move them apart"
+        )
+    if points_in_polygon(a[:1], b)[0] or points_in_polygon(b[:1], a)[0]:
+        raise InputError(f"{source}: obstacles[{j}]: one of obstacles[{i}] and obstacles[{j}] lies inside the other; remove one")

@@ -1,0 +1,223 @@
+"""Running cells: test conditions, dataset preparation, and a cell as a pure function of rows.
+
+A cell trains one method variant on one dataset's training sets and tests it on every test
+condition: ``"test"`` (the dataset's own test sets) and, with ``[robustness]``, freshly
+generated test sets at other corruptions. Each phase is timed separately (DESIGN.md, "Method
+interface"): ``prepare`` of the training sets, ``fit``, then per condition ``prepare`` of the
+test sets (after ``fit``: the Kohonen method's fine shifting needs the trained map) and
+``predict``. A cell that raises gives one ``status="failed"`` row instead; nothing is raised.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+import traceback
+from collections import OrderedDict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from datasets.dataset import Dataset
+from datasets.spec import Corruption, DatasetSpec
+from methods.base import load_method
+
+from benchmark.config import ROBUSTNESS_AXES, Robustness
+from benchmark.matrix import Cell, canonical_json
+from benchmark.schema import RESULT_COLUMNS
+
+@dataclass(frozen=True)
+class Condition:
+    """A test condition of a cell.
+
+    Attributes
+    ----------
+    name : str
+        ``"test"`` or ``"robustness:<axis>=<value>"`` (axis ``none``: no corruption at all).
+    spec : DatasetSpec
+        The dataset whose test sets are used.
+    """
+
+    name: str
+    spec: DatasetSpec
+
+
+def robustness_spec(spec: DatasetSpec, corruption: Corruption) -> DatasetSpec:
+    """Test sets only, at another test corruption, same seed and rooms as ``spec``."""
+    return spec.replace(test_corruption=corruption, train_per_room=0)
+
+
+def conditions(spec: DatasetSpec, robustness: Robustness | None) -> list[Condition]:
+    """The test conditions of every cell on ``spec``.
+
+    ``"test"`` first; then, if ``robustness`` is given, one condition per axis and value with
+    that one axis of the test corruption replaced, and ``robustness:none=0`` (all three zero).
+    """
+    out = [Condition("test", spec)]
+    if robustness is None:
+        return out
+    base = spec.test_corruption
+    for axis in ROBUSTNESS_AXES:
+        for value in getattr(robustness, axis):
+            corruption = dataclasses.replace(base, **{axis: value})
+            out.append(Condition(f"robustness:{axis}={value:g}", robustness_spec(spec, corruption)))
+    out.append(Condition("robustness:none=0", robustness_spec(spec, Corruption(0.0, 0.0, 0.0))))
+    return out
+
+
+def needed_specs(cells: Sequence[Cell], robustness: Robustness | None) -> list[DatasetSpec]:
+    """Every distinct dataset the cells need (their own and their robustness test sets)."""
+    specs: dict[str, DatasetSpec] = {}
+    for cell in cells:
+        for cond in conditions(cell.spec, robustness):
+            specs.setdefault(cond.spec.key(), cond.spec)
+    return list(specs.values())
+
+
+# ---------------------------------------------------------------------- datasets
+_memo: OrderedDict[str, Dataset] = OrderedDict()
+
+
+def cache_path(spec: DatasetSpec, cache_dir: Path) -> Path:
+    """Where :func:`datasets.generate.load_or_generate` caches ``spec``'s dataset."""
+    return cache_dir / f"{spec.key()}.npz"
+
+
+def ensure_dataset(spec: DatasetSpec, cache_dir: str) -> None:
+    """Generate ``spec``'s dataset into ``cache_dir`` unless it is there already."""
+    from datasets.generate import load_or_generate
+
+    load_or_generate(spec, cache_dir=Path(cache_dir))
+
+
+def load_dataset(spec: DatasetSpec, cache_dir: str | None, keep: int = 1) -> Dataset:
+    """``spec``'s dataset from the cache, memoized per process (the ``keep`` most recent).
+
+    Only what a method may see is kept in memory (the true poses and points are dropped).
+    A worker that cannot see ``cache_dir`` (a Dask worker on another machine without a shared
+    file system) generates the dataset itself: generation is a pure function of the spec.
+    """
+    key = spec.key()
+    if key in _memo:
+        _memo.move_to_end(key)
+        return _memo[key]
+    from datasets.generate import load_or_generate
+
+    folder = Path(cache_dir) if cache_dir is not None and Path(cache_dir).is_dir() else None
+    data = load_or_generate(spec, cache_dir=folder)
+    data = dataclasses.replace(data, points_true=None, poses_true=np.empty((0, 3)))
+    _memo[key] = data
+    while len(_memo) > keep:
+        _memo.popitem(last=False)
+    return data
+
+
+# ---------------------------------------------------------------------- rows
+def _base_row(cell: Cell, cond: Condition) -> dict[str, Any]:
+    row: dict[str, Any] = dict.fromkeys(RESULT_COLUMNS)
+    train, test = cell.spec.train_corruption, cond.spec.test_corruption
+    row.update(
+        cell_key=cell.key, condition=cond.name, method=cell.method, params=canonical_json(cell.params),
+        variant=cell.variant, seed=cell.seed, dataset_key=cond.spec.key(),
+        train_sonar=train.sonar, train_rotation_deg=train.rotation_deg, train_translation=train.translation,
+        test_sonar=test.sonar, test_rotation_deg=test.rotation_deg, test_translation=test.translation,
+        start_heading_error_deg=cell.spec.start_heading_error_deg,
+    )
+    return row
+
+
+def skipped_row(cell: Cell, reason: str) -> dict[str, Any]:
+    """The one row of a cell its method declares invalid."""
+    row = _base_row(cell, Condition("test", cell.spec))
+    row.update(status="skipped", error=reason)
+    return row
+
+
+def _failed_row(cell: Cell, phase: str, exc: BaseException) -> dict[str, Any]:
+    frame = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
+    where = f" (at {Path(frame.filename).name}:{frame.lineno})" if frame else ""
+    message = " ".join(str(exc).split())  # one line
+    row = _base_row(cell, Condition("test", cell.spec))
+    row.update(status="failed", error=f"{phase}: {type(exc).__name__}: {message}{where}")
+    return row
+
+
+def _ms_per_set(seconds: float, n: int) -> float | None:
+    return 1000.0 * seconds / n if n else None
+
+
+def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> tuple[str, list[dict[str, Any]]]:
+    """Train the cell's method once and test it on every condition.
+
+    Parameters
+    ----------
+    cell : Cell
+    conds : sequence of Condition
+        From :func:`conditions` (``"test"`` first).
+    cache_dir : str or None
+        The dataset cache the parent filled.
+
+    Returns
+    -------
+    key : str
+        ``cell.key``.
+    rows : list of dict
+        One row per condition (columns of :data:`benchmark.schema.RESULT_COLUMNS`), or a
+        single ``"failed"`` row naming the phase and the error if anything raised.
+    """
+    phase = "load method"
+    try:
+        cls = load_method(cell.method)
+        phase = "load dataset"
+        keep = len({cond.spec.key() for cond in conds})  # the next cell of this seed needs the same ones
+        data = load_dataset(cell.spec, cache_dir, keep)
+        train = data.indices("train")
+        phase = "init"
+        estimator = cls(**cell.estimator_params(cls))
+        phase = "prepare(train)"
+        t0 = time.perf_counter()
+        X = estimator.prepare(data.runs("train"))
+        prepare_train = time.perf_counter() - t0
+        phase = "fit"
+        t0 = time.perf_counter()
+        estimator.fit(X, data.labels[train])
+        train_s = time.perf_counter() - t0
+        del X
+        phase = "synapses"
+        synapses = estimator.synapses()
+        rows = []
+        for cond in conds:
+            phase = f"load dataset ({cond.name})"
+            test_data = data if cond.spec == cell.spec else load_dataset(cond.spec, cache_dir, keep)
+            test = test_data.indices("test")
+            y_true = test_data.labels[test]
+            phase = f"prepare({cond.name})"
+            t0 = time.perf_counter()
+            Xt = estimator.prepare(test_data.runs("test"))
+            prepare_s = time.perf_counter() - t0
+            phase = f"predict({cond.name})"
+            t0 = time.perf_counter()
+            y_pred = np.asarray(estimator.predict(Xt))
+            predict_s = time.perf_counter() - t0
+            if y_pred.shape != y_true.shape:
+                raise ValueError(f"predict returned {y_pred.shape} labels for {len(y_true)} test sets")
+            row = _base_row(cell, cond)
+            row.update(
+                n_train=len(train), n_test=len(test),
+                accuracy=float(np.mean(y_pred == y_true)) if len(test) else None,
+                connections=None if synapses is None else int(synapses.connections),
+                free_parameters=None if synapses is None else int(synapses.free_parameters),
+                prepare_train_ms_per_set=_ms_per_set(prepare_train, len(train)),
+                prepare_ms_per_set=_ms_per_set(prepare_s, len(test)),
+                train_s=train_s, predict_s=predict_s, status="ok",
+                rooms=json.dumps([str(r) for r in test_data.rooms]),
+                y_true=json.dumps([int(v) for v in y_true]),
+                y_pred=json.dumps([int(v) for v in y_pred]),
+            )
+            rows.append(row)
+        return cell.key, rows
+    except Exception as exc:  # noqa: BLE001 -- a failing cell is recorded, and the run goes on
+        return cell.key, [_failed_row(cell, phase, exc)]

@@ -1,0 +1,151 @@
+"""A baseline: a fully connected multi-layer perceptron on the flattened room character.
+
+:class:`MLPClassifier` wraps scikit-learn's ``MLPClassifier`` (imported here as
+``SklearnMLP``) on the 29 x 29 = 841 pixels of the gross-shifted, digitized image (§4.3): no
+receptive fields and no weight sharing, the contrast to the RFNN (§3) and to LeCun's networks.
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import Any
+
+import numpy as np
+from sklearn.neural_network import MLPClassifier as SklearnMLP
+from threadpoolctl import threadpool_limits
+
+from datasets.errors import InputError
+from methods.base import ImageMethod, Synapses
+
+ACTIVATIONS = ("relu", "tanh", "logistic")
+SOLVERS = ("adam", "lbfgs", "sgd")
+
+
+class MLPClassifier(ImageMethod):
+    """Multi-layer perceptron on flattened images of shape (n_sets, H, W).
+
+    Parameters
+    ----------
+    hidden_layer_sizes : int or tuple of int
+        Units of the one or two hidden layers.
+    activation : {"relu", "tanh", "logistic"}
+        Hidden units.
+    solver : {"adam", "lbfgs", "sgd"}
+        scikit-learn's weight optimiser.
+    alpha : float
+        L2 penalty.
+    learning_rate_init : float
+        Initial step size ("adam", "sgd").
+    max_iter : int
+        Most epochs (iterations for "lbfgs"); training also stops once the training loss has
+        not improved by 1e-4 for 10 epochs.
+    random_state : int, RandomState or None
+        Seeds the initial weights and the mini-batch order; training is deterministic on CPU.
+
+    Attributes
+    ----------
+    classes_ : ndarray of shape (n_classes,)
+    network_ : sklearn.neural_network.MLPClassifier
+        The fitted scikit-learn network.
+    """
+
+    def __init__(
+        self,
+        hidden_layer_sizes: int | tuple[int, ...] = (100,),
+        activation: str = "relu",
+        solver: str = "adam",
+        alpha: float = 1e-4,
+        learning_rate_init: float = 1e-3,
+        max_iter: int = 200,
+        random_state: int | np.random.RandomState | None = 0,
+    ) -> None:
+        self.hidden_layer_sizes = hidden_layer_sizes
+        self.activation = activation
+        self.solver = solver
+        self.alpha = alpha
+        self.learning_rate_init = learning_rate_init
+        self.max_iter = max_iter
+        self.random_state = random_state
+
+    @classmethod
+    def invalid_reason(cls, params: dict[str, Any]) -> str | None:
+        """Why these params cannot build a network, or None."""
+        try:
+            cls(**params)._hidden()
+        except (InputError, TypeError) as exc:
+            return str(exc)
+        return None
+
+    def _hidden(self) -> tuple[int, ...]:
+        """Hidden layer sizes from the params (every param checked); InputError if invalid."""
+        sizes = (self.hidden_layer_sizes,) if _is_int(self.hidden_layer_sizes) else self.hidden_layer_sizes
+        if not isinstance(sizes, (tuple, list)) or not 1 <= len(sizes) <= 2 or not all(_is_int(s) and s >= 1 for s in sizes):
+            raise InputError(f"hidden_layer_sizes = {self.hidden_layer_sizes!r}: must be one or two integers >= 1")
+        for name, value, choices in (("activation", self.activation, ACTIVATIONS), ("solver", self.solver, SOLVERS)):
+            if value not in choices:
+                raise InputError(f"{name} = {value!r}: choose one of {', '.join(choices)}")
+        for name in ("alpha", "learning_rate_init"):
+            value = getattr(self, name)
+            if not isinstance(value, numbers.Real) or isinstance(value, bool) or not value >= 0:
+                raise InputError(f"{name} = {value!r}: must be a number >= 0")
+        if not _is_int(self.max_iter) or self.max_iter < 1:
+            raise InputError(f"max_iter = {self.max_iter!r}: must be an integer >= 1")
+        return tuple(int(s) for s in sizes)
+
+    def fit(self, X: np.ndarray, y: np.ndarray) -> "MLPClassifier":
+        """Train on images of shape (n_sets, H, W) with room labels ``y`` of shape (n_sets,)."""
+        x = _flat(X)
+        y = np.asarray(y)
+        if y.shape != (len(x),):
+            raise InputError(f"y of shape {y.shape}: must hold one label per image ({len(x)})")
+        network = SklearnMLP(
+            hidden_layer_sizes=self._hidden(),
+            activation=self.activation,
+            solver=self.solver,
+            alpha=float(self.alpha),
+            learning_rate_init=float(self.learning_rate_init),
+            max_iter=int(self.max_iter),
+            random_state=self.random_state,
+        )
+        # One BLAS thread: the matrices are small (a 160 x 841 batch), and on a busy 2-core
+        # machine threading made fit ~6x slower (2.1 s vs 0.36 s).
+        with threadpool_limits(limits=1):
+            self.network_ = network.fit(x, y)
+        self.classes_ = self.network_.classes_
+        return self
+
+    def predict_proba(self, X: np.ndarray) -> np.ndarray:
+        """Class probabilities of shape (n_sets, n_classes)."""
+        with threadpool_limits(limits=1):
+            return self.network_.predict_proba(_flat(X))
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """Room label of each image."""
+        with threadpool_limits(limits=1):
+            return self.network_.predict(_flat(X))
+
+    def synapses(self) -> Synapses:
+        """Weights between layers (connections) and weights plus biases (free parameters)."""
+        names = [f"hidden {i + 1}" for i in range(len(self.network_.coefs_) - 1)] + ["output"]
+        layers = {
+            name: {"connections": int(w.size), "free_parameters": int(w.size + b.size)}
+            for name, w, b in zip(names, self.network_.coefs_, self.network_.intercepts_)
+        }
+        return Synapses(
+            connections=sum(v["connections"] for v in layers.values()),
+            free_parameters=sum(v["free_parameters"] for v in layers.values()),
+            layers=layers,
+        )
+
+
+def _flat(X: Any) -> np.ndarray:
+    x = np.asarray(X, dtype=np.float64)
+    if x.ndim != 3 or x.shape[0] == 0:
+        raise InputError(f"X of shape {x.shape}: must be images of shape (n_sets, H, W), e.g. from prepare(runs)")
+    if not np.isfinite(x).all():
+        raise InputError("X contains NaN or infinite pixels; images must be finite (binary room characters)")
+    return x.reshape(len(x), -1)
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))

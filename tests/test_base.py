@@ -1,0 +1,104 @@
+"""The plugin interface and entry-point registry of ``methods.base``."""
+
+from __future__ import annotations
+
+import inspect
+import warnings
+from importlib.metadata import EntryPoint
+
+import numpy as np
+import pytest
+
+import methods.base as base
+from benchmark.cli import main
+from datasets.characters import room_character
+from datasets.dataset import Run
+from methods.base import CloudMethod, ImageMethod, Synapses, load_all_methods, load_method, method_parameters
+from methods.rfnn import RFNNClassifier
+
+BUILTIN = {"rfnn", "kohonen", "mlp", "cnn"}
+
+
+def _fake_registry(monkeypatch, **values: str) -> None:
+    """Make ``methods.base`` see only these entry points (name -> "module:attr")."""
+    eps = [EntryPoint(name=n, value=v, group=base.ENTRY_POINT_GROUP) for n, v in values.items()]
+    monkeypatch.setattr(base, "entry_points", lambda group: [ep for ep in eps if ep.group == group])
+
+
+def _run(points: np.ndarray) -> Run:
+    return Run(points=points, poses_dr=np.zeros((1, 3)), point_pose=np.zeros(len(points), dtype=np.int64))
+
+
+def test_registry_lists_the_builtin_methods_lazily():
+    eps = base.method_entry_points()
+    assert BUILTIN <= set(eps)
+    assert list(eps) == sorted(eps)
+    assert eps["rfnn"].value == "methods.rfnn:RFNNClassifier"
+    assert load_method("rfnn") is RFNNClassifier
+
+
+def test_unknown_method_names_the_registered_ones():
+    with pytest.raises(KeyError, match="rfnn"):
+        load_method("no-such-method")
+
+
+def test_broken_plugin_warns_by_name_and_the_others_load(monkeypatch):
+    _fake_registry(monkeypatch, rfnn="methods.rfnn:RFNNClassifier", broken="gslbench_no_such_module:Thing",
+                   typo="methods.rfnn:NoSuchClass")
+    with pytest.warns(UserWarning) as record:
+        loaded = load_all_methods()
+    assert loaded == {"rfnn": RFNNClassifier}
+    messages = [str(w.message) for w in record]
+    assert len(messages) == 2
+    assert any("'broken'" in m and "gslbench_no_such_module" in m for m in messages)
+    assert any("'typo'" in m and "NoSuchClass" in m for m in messages)
+
+
+def test_image_method_prepare_is_gross_shift_then_digitize():
+    rng = np.random.default_rng(0)
+    clouds = [rng.uniform(0, 9, (40, 2)) + offset for offset in ([0.0, 0.0], [-20.0, 37.5])]
+    images = ImageMethod().prepare([_run(c) for c in clouds])
+    assert images.shape == (2, 29, 29) and images.dtype == np.float32
+    for image, cloud in zip(images, clouds):
+        np.testing.assert_array_equal(image, room_character(cloud)[0])
+    # the south-west-most point lands in pixel (0, 0) wherever the cloud was mapped
+    assert images[:, 0, :].any(axis=1).all() and images[:, :, 0].any(axis=1).all()
+    # a translated copy of a cloud gives the same character (gross shifting, §4.3)
+    np.testing.assert_array_equal(ImageMethod().prepare([_run(clouds[0] + [5.0, -3.0])])[0], images[0])
+
+
+def test_image_method_prepare_pixel_geometry():
+    # after gross shifting, (0, 0) and (15.9, 12.6) m are the south-west and north-east pixels; 16 m / 29 px per column
+    image = ImageMethod().prepare([_run(np.array([[0.0, 0.0], [15.9, 12.6], [16.0 / 29 * 3.5, 0.0]]))])[0]
+    assert image.sum() == 3 and image[0, 0] == 1 and image[28, 28] == 1 and image[0, 3] == 1
+
+
+def test_cloud_method_prepare_is_gross_shift():
+    cloud = np.array([[3.0, -2.0], [5.0, 1.0], [4.0, 0.0]])
+    (shifted,) = CloudMethod().prepare([_run(cloud)])
+    np.testing.assert_array_equal(shifted, [[0.0, 0.0], [2.0, 3.0], [1.0, 2.0]])
+
+
+def test_method_parameters_are_the_constructor_defaults():
+    params = method_parameters(RFNNClassifier)
+    assert params == {name: p.default for name, p in inspect.signature(RFNNClassifier).parameters.items()}
+    assert params["features"] == 3 and params["patch"] == 5 and params["overlap"] == 4
+
+
+def test_a_method_without_size_reports_unknown():
+    assert base.Method().synapses() is None
+    assert base.Method.invalid_reason({}) is None
+    assert Synapses(1, 2).layers == {}
+
+
+def test_gslbench_methods_lists_each_method_with_parameters(monkeypatch, capsys):
+    _fake_registry(monkeypatch, rfnn="methods.rfnn:RFNNClassifier", broken="gslbench_no_such_module:Thing")
+    with warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        assert main(["methods"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 1
+    name, rest = lines[0].split(maxsplit=1)
+    assert name == "rfnn" and "methods.rfnn.RFNNClassifier" in rest
+    for param, default in method_parameters(RFNNClassifier).items():
+        assert f"{param}={default!r}" in rest

@@ -1,0 +1,124 @@
+"""Fine shifting (``methods.fine_shift``): the fast search against a brute-force oracle."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from methods.fine_shift import (
+    brute_force_fine_shift,
+    candidate_rotations,
+    candidate_shifts,
+    compiled_score,
+    fine_shift_search,
+    nearest_node_score,
+    rotate_about_centroid,
+    shift_offsets,
+)
+from methods.fine_shift_table import DistanceTable
+from methods.kohonen import KohonenClassifier
+
+
+def oracle(cloud, nodes, shifts, rotations):
+    """The brute force, written independently: one numpy (points x nodes) computation per candidate."""
+    best_score, best_index = np.inf, -1
+    for r, angle in enumerate(rotations):
+        turned = rotate_about_centroid(cloud, float(angle))
+        for s, shift in enumerate(shifts):
+            q = turned + shift
+            score = np.sqrt(((q[:, None, :] - nodes[None, :, :]) ** 2).sum(axis=-1)).min(axis=1).mean()
+            if score < best_score:  # strict: the first of equal scores wins, like argmin
+                best_score, best_index = score, r * len(shifts) + s
+    return best_score, best_index
+
+
+def search(cloud, nodes_per_room, shift_range, step, rotations=(), extent=None):
+    n_steps = len(shift_offsets(shift_range, step)) // 2
+    if extent is None:
+        extent = tuple(np.concatenate(nodes_per_room).max(axis=0))
+    table = DistanceTable.build(nodes_per_room, n_steps, step, extent)
+    shifts, rots = candidate_shifts(shift_range, step), candidate_rotations(rotations)
+    return fine_shift_search(cloud, nodes_per_room, table, shifts, rots), shifts, rots
+
+
+def random_maps(rng, n_rooms=3, n_nodes=25):
+    return [rng.uniform(0, [6.0, 5.0], size=(n_nodes, 2)) for _ in range(n_rooms)]
+
+
+# ---------------------------------------------------------------------- candidates
+def test_candidate_lattice_is_symmetric_and_x_major():
+    o = shift_offsets(0.5, 0.05)
+    assert len(o) == 21 and o[10] == 0.0 and np.isclose(o[0], -0.5) and np.isclose(o[-1], 0.5)
+    shifts = candidate_shifts(0.1, 0.05)
+    assert shifts.shape == (25, 2)
+    assert np.allclose(shifts[:5, 0], -0.1) and np.allclose(shifts[:5, 1], o[8:13])
+    assert candidate_rotations((2.0, 0.0, -2.0, 2.0)).tolist() == [0.0, 2.0, -2.0]
+
+
+def test_compiled_score_is_bit_identical_to_numpy():
+    rng = np.random.default_rng(1)
+    for n in (1, 5, 7, 9, 130, 1000, 2501):  # below, inside and beyond numpy's pairwise-sum blocks
+        pts, nodes = rng.normal(size=(n, 2)) * 3, rng.normal(size=(40, 2)) * 3
+        assert compiled_score(pts, nodes) == nearest_node_score(pts, nodes)
+
+
+def test_table_bound_holds_for_every_candidate():
+    rng = np.random.default_rng(2)
+    maps = random_maps(rng)
+    table = DistanceTable.build(maps, 6, 0.05, (6.0, 5.0))
+    shifts = candidate_shifts(0.3, 0.05)
+    inside, beyond = rng.uniform(0, [6, 5], size=(300, 2)), rng.uniform(-1, 8, size=(100, 2))
+    for cloud in (inside, beyond):  # points beyond the table snap to its edge: a looser bound, still a bound
+        approx, bound = table.approximate_scores(cloud)
+        exact = np.array([[nearest_node_score(cloud + t, m) for t in shifts] for m in maps])
+        assert np.abs(approx - exact).max() <= bound
+    assert table.approximate_scores(inside)[1] < 0.01  # a useful bound (2 cm cells), not a vacuous one
+
+
+# ---------------------------------------------------------------------- against the oracle
+@pytest.mark.parametrize("rotations", [(), (-3.0, 3.0)])
+def test_random_clouds_match_the_oracle(rotations):
+    rng = np.random.default_rng(3)
+    maps = random_maps(rng)
+    for trial in range(4):
+        base = maps[trial % len(maps)]
+        cloud = base[rng.integers(len(base), size=150)] + rng.normal(0, 0.15, size=(150, 2)) + rng.uniform(-0.3, 0.3, 2)
+        found, shifts, rots = search(cloud, maps, 0.3, 0.05, rotations)
+        for room, nodes in enumerate(maps):
+            score, index = oracle(cloud, nodes, shifts, rots)
+            assert brute_force_fine_shift(cloud, nodes, shifts, rots) == (score, index)
+            assert found.index[room] == index
+            assert found.scores[room] == score  # bit for bit
+        assert found.n_scored < len(maps) * len(shifts) * len(rots) / 2  # the table did prune
+
+
+def test_ties_go_to_the_lowest_candidate_index():
+    # one node at the origin, one point at x = 0.25: shifts -0.5 and 0 both leave it 0.25 away
+    nodes, cloud = [np.zeros((1, 2))], np.array([[0.25, 0.0]])
+    found, shifts, rots = search(cloud, nodes, 1.0, 0.5, extent=(1.0, 1.0))
+    score, index = oracle(cloud, nodes[0], shifts, rots)
+    assert score == 0.25 and shifts[index].tolist() == [-0.5, 0.0]
+    assert (found.index[0], found.scores[0]) == (index, score)
+
+
+def test_a_displaced_cloud_is_shifted_back():
+    rng = np.random.default_rng(4)
+    walls = np.concatenate([np.column_stack([np.linspace(0, 5, 60), np.zeros(60)]),
+                            np.column_stack([np.zeros(40), np.linspace(0, 4, 40)]),
+                            np.column_stack([np.linspace(1, 2, 15), np.full(15, 2.5)])])
+    cloud = walls[rng.integers(len(walls), size=400)] + rng.normal(0, 0.01, (400, 2)) + np.array([0.2, -0.15])
+    found, shifts, _ = search(cloud, [walls], 0.5, 0.05)
+    assert np.allclose(shifts[found.index[0]], [-0.2, 0.15])
+
+
+def test_real_clouds_match_the_oracle(small_dataset):
+    """The Kohonen method's fine shifting on simulated sets equals the brute force, room by room."""
+    km = KohonenClassifier(map_shape=(6, 6), iterations=500, shift_range_m=0.3, random_state=0)
+    km.fit(km.prepare(small_dataset.runs("train")), small_dataset.labels[small_dataset.indices("train")])
+    test = small_dataset.indices("test")
+    fit = km.prepare([small_dataset.run(int(i)) for i in test[::20]])  # 2 sets, rooms 0 and 5
+    for i, cloud in enumerate(fit.clouds):
+        for room, nodes in enumerate(km.nodes_):
+            score, index = oracle(cloud, nodes, km.shifts_, km.rotations_)
+            assert fit.scores[i, room] == score
+            assert np.array_equal(fit.shifts[i, room], km.shifts_[index])

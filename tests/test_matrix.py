@@ -1,0 +1,129 @@
+"""Matrix expansion, cell keys (stable under reordering, changed by any value) and per-cell seeds."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from benchmark.config import load_config
+from benchmark.matrix import derived_seed, expand, skip_reason
+from datasets.errors import InputError
+from methods.base import ImageMethod
+
+CONFIG = """
+[dataset]
+train_per_room = 2
+test_per_room = 1
+train_corruption = {sonar = 0.05, rotation_deg = 9.0}
+seeds = [0, 1]
+
+[[method]]
+name = "nearest-centroid"
+params = {metric = ["euclidean", "manhattan"], shrink = [0.0, 0.5]}
+
+[[method]]
+name = "raises-in-fit"
+"""
+
+# the same config: tables, keys and inline-table entries in another order
+REORDERED = """
+[[method]]
+params = {shrink = [0.0, 0.5], metric = ["euclidean", "manhattan"]}
+name = "nearest-centroid"
+
+[[method]]
+name = "raises-in-fit"
+
+[dataset]
+seeds = [0, 1]
+train_corruption = {rotation_deg = 9.0, sonar = 0.05}
+test_per_room = 1
+train_per_room = 2
+"""
+
+
+def cells_of(tmp_path: Path, text: str, name: str = "c.toml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text))
+    return expand(load_config(path))
+
+
+def test_lists_expand_by_cartesian_product(tmp_path):
+    cells = cells_of(tmp_path, CONFIG)
+    assert len(cells) == 2 * (2 * 2 + 1)
+    nc = [c for c in cells if c.method == "nearest-centroid" and c.seed == 0]
+    assert sorted((c.params["metric"], c.params["shrink"]) for c in nc) == [
+        ("euclidean", 0.0), ("euclidean", 0.5), ("manhattan", 0.0), ("manhattan", 0.5)
+    ]
+    assert {c.variant for c in nc} == {
+        'nearest-centroid metric="euclidean" shrink=0.0', 'nearest-centroid metric="euclidean" shrink=0.5',
+        'nearest-centroid metric="manhattan" shrink=0.0', 'nearest-centroid metric="manhattan" shrink=0.5',
+    }
+    assert [c.seed for c in cells] == [0] * 5 + [1] * 5
+    assert all(c.spec.seed == c.seed for c in cells)
+    assert len({c.key for c in cells}) == len(cells)
+    assert all(len(c.key) == 16 and int(c.key, 16) >= 0 for c in cells)
+
+
+def test_reordered_toml_gives_the_same_keys(tmp_path):
+    a = {c.key for c in cells_of(tmp_path, CONFIG, "a.toml")}
+    b = {c.key for c in cells_of(tmp_path, REORDERED, "b.toml")}
+    assert a == b
+
+
+@pytest.mark.parametrize("old, new, changed", [
+    ("shrink = [0.0, 0.5]", "shrink = [0.0, 0.25]", 4),     # the shrink=0.5 cells: 2 per seed
+    ("seeds = [0, 1]", "seeds = [0, 2]", 5),                  # every cell of the new seed
+    ("test_per_room = 1", "test_per_room = 2", 10),           # the dataset: every cell
+    ("sonar = 0.05", "sonar = 0.06", 10),
+])
+def test_a_changed_value_gives_new_keys(tmp_path, old, new, changed):
+    before = {c.key for c in cells_of(tmp_path, CONFIG, "a.toml")}
+    after = {c.key for c in cells_of(tmp_path, CONFIG.replace(old, new), "b.toml")}
+    assert len(after - before) == changed
+
+
+def test_label_changes_the_variant_not_the_key(tmp_path):
+    plain = cells_of(tmp_path, CONFIG, "a.toml")
+    labelled = cells_of(tmp_path, CONFIG.replace('name = "raises-in-fit"', 'name = "raises-in-fit"\nlabel = "broken"'), "b.toml")
+    assert [c.key for c in plain] == [c.key for c in labelled]
+    assert {c.variant for c in labelled if c.method == "raises-in-fit"} == {"broken"}
+
+
+def test_random_state_derives_from_the_key():
+    class Seeded(ImageMethod):
+        def __init__(self, random_state=None, depth=1):
+            self.random_state = random_state
+            self.depth = depth
+
+    from benchmark.matrix import Cell
+    from datasets.spec import DatasetSpec
+
+    cell = Cell(spec=DatasetSpec(), method="x", params={"depth": 2}, variant="x", key="00ff00ff00ff00ff")
+    assert cell.estimator_params(Seeded) == {"depth": 2, "random_state": derived_seed("00ff00ff00ff00ff")}
+    assert derived_seed("00ff00ff00ff00ff") != derived_seed("00ff00ff00ff00fe")
+    fixed = Cell(spec=DatasetSpec(), method="x", params={"random_state": 7}, variant="x", key="00ff00ff00ff00ff")
+    assert fixed.estimator_params(Seeded) == {"random_state": 7}
+    from gslbench_plugin_example import NearestCentroid  # takes no random_state: none is added
+
+    assert cell.estimator_params(NearestCentroid) == {"depth": 2}
+
+
+def test_a_method_may_declare_a_cell_invalid(tmp_path):
+    cells = cells_of(tmp_path, CONFIG.replace('"manhattan"]', '"chebyshev"]'))
+    reasons = {c.params.get("metric"): skip_reason(c) for c in cells if c.method == "nearest-centroid"}
+    assert reasons["euclidean"] is None
+    assert "metric 'chebyshev' unknown" in reasons["chebyshev"]
+
+
+def test_repeated_cells_and_clashing_variants_are_refused(tmp_path):
+    twice = CONFIG + '\n[[method]]\nname = "raises-in-fit"\n'
+    with pytest.raises(InputError, match=r"\[\[method\]\] #3: repeats the cell 'raises-in-fit'"):
+        cells_of(tmp_path, twice)
+    clash = CONFIG + '\n[[method]]\nname = "raises-in-fit"\nparams = {message = "other"}\n'
+    with pytest.raises(InputError, match="variant name 'raises-in-fit' is used twice; give the entries distinct labels"):
+        cells_of(tmp_path, clash)
+    labelled = clash.replace('params = {message = "other"}', 'params = {message = "other"}\nlabel = "other"')
+    assert len(cells_of(tmp_path, labelled)) == 12

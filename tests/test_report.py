@@ -1,0 +1,270 @@
+"""The report writer on a small fixture database (tests/report_fixture.py)."""
+
+from __future__ import annotations
+
+import math
+import re
+import sqlite3
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from PIL import Image
+from scipy import stats
+
+from benchmark.cli import main
+from benchmark.report import write_report
+from report_fixture import SWEEP, build_fixture, fixture_config
+
+SECTION_TITLES = [
+    "Headline", "Summary", "Paper vs measured", "Figure 12 equivalent: misclassification vs RFNN features",
+    "Robustness", "Cost vs accuracy", "Confusion matrices", "Room characters", "Missing / failed", "Run facts",
+]
+
+
+#: the runner's config_json shape: a title and description, methods with ``label``, robustness may be null
+RUNNER_SHAPED_CONFIG = fixture_config() | {"title": "Paper replication", "description": "The paper's protocol.",
+                                           "robustness": None}
+RUNNER_SHAPED_CONFIG["method"] = [m | {"label": None} for m in RUNNER_SHAPED_CONFIG["method"]]
+
+
+@pytest.fixture(scope="module")
+def clean_report(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
+    """A fixture results directory and its report text (written once for the module)."""
+    out = tmp_path_factory.mktemp("clean") / "results"
+    build_fixture(out)
+    return out, write_report(out).read_text(encoding="utf-8")
+
+
+@pytest.fixture(scope="module")
+def problem_report(tmp_path_factory: pytest.TempPathFactory) -> str:
+    """The report of a database with a failed cell, skipped cells and a configured method without rows."""
+    out = tmp_path_factory.mktemp("problems") / "results"
+    build_fixture(out, problems=True, config=RUNNER_SHAPED_CONFIG)
+    return write_report(out).read_text(encoding="utf-8")
+
+
+def section(text: str, title: str) -> str:
+    """The body of one ``## title`` section."""
+    match = re.search(rf"^## {re.escape(title)}\n(.*?)(?=^## |\Z)", text, flags=re.M | re.S)
+    assert match, f"no section {title!r}"
+    return match.group(1)
+
+
+def table_rows(body: str) -> list[dict[str, str]]:
+    """The first markdown table of a section body, as dicts keyed by header."""
+    lines: list[str] = []
+    for line in body.splitlines():
+        if line.startswith("|"):
+            lines.append(line)
+        elif lines:
+            break
+    cells = [[c.strip() for c in line.strip("|").split("|")] for line in lines]
+    header, rows = cells[0], cells[2:]
+    return [dict(zip(header, row)) for row in rows]
+
+
+def close_to_printed(printed: str, expected: float) -> bool:
+    """``printed`` is ``expected`` rounded to the digits it shows (thousands separators allowed)."""
+    text = printed.replace(",", "")
+    decimals = len(text.split(".")[1]) if "." in text else 0
+    return abs(float(text) - expected) <= 0.5 * 10.0 ** -decimals + 1e-9
+
+
+def test_report_has_every_section_and_valid_png_figures(clean_report: tuple[Path, str]) -> None:
+    out, text = clean_report
+    headings = re.findall(r"^## (.+)$", text, flags=re.M)
+    assert headings == SECTION_TITLES
+    images = re.findall(r"!\[([^\]]+)\]\(([^)]+)\)", text)
+    assert len(images) >= 4
+    for number, (caption, link) in enumerate(images, 1):
+        path = out / link
+        assert path.parent == out / "figures"
+        with path.open("rb") as f:
+            assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+        with Image.open(path) as im:
+            im.verify()
+        assert f"*Figure {number}. {caption}*" in text  # every figure carries a numbered caption
+
+
+def test_summary_table_equals_independent_pandas_computation_from_csv(clean_report: tuple[Path, str]) -> None:
+    out, text = clean_report
+    con = sqlite3.connect(out / "results.sqlite")
+    pd.read_sql("SELECT * FROM results", con).to_csv(out / "results.csv", index=False)  # as the store exports it
+    con.close()
+    csv = pd.read_csv(out / "results.csv")
+    main_rows = csv[(csv["condition"] == "test") & (csv["status"] == "ok")]
+    rows = {r["Variant"]: r for r in table_rows(section(text, "Summary"))}
+    assert len(rows) == main_rows.groupby(["method", "params"]).ngroups == 8
+    for variant, g in main_rows.groupby("variant"):
+        row = rows[variant]
+        acc = 100 * g["accuracy"].to_numpy()
+        n = len(acc)
+        mean_text, ci_text = row["Accuracy % (mean ± 95 % CI)"].split(" ± ")
+        assert int(row["Seeds"]) == n
+        assert close_to_printed(mean_text, acc.mean())
+        if n == 1:
+            assert ci_text == "n/a"
+        else:
+            half = stats.t.ppf(0.975, df=n - 1) * acc.std(ddof=1) / math.sqrt(n)
+            assert close_to_printed(ci_text, half)
+        assert close_to_printed(row["Misclassification %"], 100 - acc.mean())
+        lo, hi = int(g["connections"].min()), int(g["connections"].max())
+        assert row["Connections"] == (f"{lo:,}" if lo == hi else f"{lo:,}–{hi:,}")
+        assert close_to_printed(row["Prep. ms/set (test)"], g["prepare_ms_per_set"].mean())
+        assert close_to_printed(row["Prep. ms/set (train)"], g["prepare_train_ms_per_set"].mean())
+        assert close_to_printed(row["Training s"], g["train_s"].mean())
+        assert close_to_printed(row["Prediction ms/set"], (1000 * g["predict_s"] / g["n_test"]).mean())
+
+
+def test_headline_names_the_best_variant_and_paper_gap(clean_report: tuple[Path, str]) -> None:
+    out, text = clean_report
+    csv = pd.read_sql("SELECT * FROM results WHERE condition = 'test' AND status = 'ok'",
+                      sqlite3.connect(out / "results.sqlite"))
+    means = csv.groupby("variant")["accuracy"].mean() * 100
+    headline = section(text, "Headline")
+    assert f"**Best: {means.idxmax()}** — {means.max():.2f} ± " in headline
+    rfnn3 = means["rfnn features=3"]
+    paper = section(text, "Paper vs measured")
+    assert f"−{98.89 - rfnn3:.2f} points" in paper  # stated plainly, with a real minus sign
+    assert "25,100" in paper and "133,000" in paper
+
+
+def test_robustness_names_the_costliest_axis_and_uses_test_rows_on_the_curve(clean_report: tuple[Path, str]) -> None:
+    _, text = clean_report
+    body = section(text, "Robustness")
+    assert "**rotation_deg costs most**" in body  # the fixture's rotation slope costs 9 points at 18 deg, others <= 1.5
+    rows = table_rows(body)
+    rotation = [r["Test corruption"] for r in rows if r["Axis"] == "rotation_deg"]
+    assert rotation == ["0", "18", "36"]  # 18 = the main test level: the "test" rows, the sweep has 0 and 36
+    assert [r["Axis"] for r in rows].count("sonar") == len(SWEEP["sonar"]) + 1
+    assert any(r["Axis"] == "none (all axes)" for r in rows)
+
+
+def test_failed_cell_and_missing_method_are_listed(problem_report: str) -> None:
+    body = section(problem_report, "Missing / failed")
+    assert "**cnn**: named in the run's config but has no row at all" in body
+    failed = table_rows(body.split("### Failed cells")[1])
+    assert failed == [{"Method": "kohonen", "Variant": "kohonen fine_shift=true prune_dormant=true", "Seeds": "2",
+                       "Conditions": "test",
+                       "Error": "fit: FloatingPointError: overflow in the neighbourhood update (at kohonen.py:123)"}]
+    skipped = table_rows(body.split("### Skipped cells")[1])
+    assert [(r["Variant"], r["Seeds"]) for r in skipped] == [("rfnn features=9", "0, 1, 2")]
+    assert "use features <= 8" in skipped[0]["Reason"]
+    assert "no successful result for cnn, 1 cell failed, 3 cells skipped" in section(problem_report, "Headline")
+    summary = {r["Variant"]: r for r in table_rows(section(problem_report, "Summary"))}
+    assert summary["kohonen fine_shift=true prune_dormant=true"]["Seeds"] == "2 (1 failed/skipped)"
+    assert "cnn" not in summary
+
+
+def test_clean_database_says_nothing_is_missing(clean_report: tuple[Path, str]) -> None:
+    assert "None: every method has results" in section(clean_report[1], "Missing / failed")
+
+
+def test_run_facts(clean_report: tuple[Path, str]) -> None:
+    facts = section(clean_report[1], "Run facts")
+    assert "wall time 3,661.0 s (1:01:01)" in facts
+    assert "git commit `abc1234`" in facts and "backend loky" in facts
+    assert "| torch     | 2.13.0  |" in facts
+    assert "Seeds in the config: [0, 1, 2]" in facts
+
+
+def test_report_is_deterministic(clean_report: tuple[Path, str], tmp_path: Path) -> None:
+    first, _ = clean_report
+    second = tmp_path / first.name  # the same folder name: the report's title
+    build_fixture(second)
+    write_report(second)
+    assert (first / "report.md").read_bytes() == (second / "report.md").read_bytes()
+    pngs = sorted(p.name for p in (first / "figures").glob("*.png"))
+    assert len(pngs) >= 4 and pngs == sorted(p.name for p in (second / "figures").glob("*.png"))
+    for name in pngs:
+        assert (first / "figures" / name).read_bytes() == (second / "figures" / name).read_bytes(), name
+
+
+def test_report_degrades_without_data_or_generator(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Sections without data are left out; without the generator the gallery is a one-line note."""
+    monkeypatch.setitem(sys.modules, "datasets.generate", None)  # makes `import datasets.generate` fail
+    out = tmp_path / "results"
+    db = build_fixture(out)
+    with sqlite3.connect(db) as con:  # only the mlp's main rows, without labels
+        con.execute("DELETE FROM results WHERE method != 'mlp' OR condition != 'test'")
+        con.execute("UPDATE results SET y_true = NULL, y_pred = NULL")
+    text = write_report(out).read_text(encoding="utf-8")
+    headings = re.findall(r"^## (.+)$", text, flags=re.M)
+    for absent in ("Figure 12 equivalent: misclassification vs RFNN features", "Robustness", "Confusion matrices"):
+        assert absent not in headings
+    assert {"Headline", "Summary", "Paper vs measured", "Missing / failed", "Run facts"} <= set(headings)
+    assert "**rfnn**: named in the run's config but has no row at all" in text
+    note = section(text, "Room characters").strip()
+    assert note.startswith("Not drawn: the dataset generator is not available")
+    assert len(note.splitlines()) == 1
+
+
+def test_report_of_a_run_where_every_cell_failed(tmp_path: Path) -> None:
+    out = tmp_path / "results"
+    db = build_fixture(out)
+    with sqlite3.connect(db) as con:
+        con.execute("DELETE FROM results WHERE condition != 'test'")
+        con.execute("UPDATE results SET status = 'failed', error = 'load method: ImportError: no torch', accuracy = NULL")
+    text = write_report(out).read_text(encoding="utf-8")
+    assert "- **No successful result** in the database." in section(text, "Headline")
+    assert "no successful result for rfnn, kohonen, mlp, cnn, 22 cells failed" in section(text, "Headline")
+    assert "- **cnn**: no successful result (3 cells failed)." in section(text, "Missing / failed")
+    assert re.findall(r"^## (.+)$", text, flags=re.M) == ["Headline", "Room characters", "Missing / failed", "Run facts"]
+
+
+def test_gallery_degrades_to_a_note_for_a_missing_rooms_folder(tmp_path: Path) -> None:
+    pytest.importorskip("datasets.generate")
+    from benchmark.report_context import ReportContext
+    from benchmark.report_data import load_report_data
+    from benchmark.report_gallery import room_characters
+
+    config = fixture_config()
+    config["dataset"]["rooms"] = str(tmp_path / "no-such-rooms")
+    out = tmp_path / "results"
+    build_fixture(out, config=config)
+    ctx = ReportContext(data=load_report_data(out), figures_dir=out / "figures", figures_link="figures")
+    lines = room_characters(ctx).splitlines()
+    assert lines[0] == "## Room characters" and lines[1] == "" and len(lines) == 3
+    assert lines[2].startswith("Not drawn: the run's data sets cannot be regenerated") and "no-such-rooms" in lines[2]
+    assert not (out / "figures").exists()
+
+
+def test_gallery_draws_every_room(clean_report: tuple[Path, str]) -> None:
+    generate = pytest.importorskip("datasets.generate").generate
+    from benchmark.report_gallery import characters
+    from datasets.spec import DatasetSpec
+
+    out, text = clean_report
+    assert "(figures/room_characters.png)" in section(text, "Room characters")
+    table = fixture_config()["dataset"]
+    rooms, rows, seed = characters(table)
+    assert seed == table["seeds"][0]
+    assert [label.split("\n")[0] for label, _ in rows] == ["no corruption", "train", "test"]
+    data = generate(DatasetSpec.from_mapping(table).replace(seed=seed, train_per_room=1, test_per_room=1))
+    assert rooms == list(data.rooms) and len(rooms) == 10
+    for (_, images), split in zip(rows[1:], ("train", "test")):
+        assert images.shape == (10, 29, 29)
+        for k in range(10):  # room k's image is that room's set of that split
+            assert (images[k] == data.images[(data.labels == k) & (data.split == split)][0]).all()
+    assert all(images.any(axis=(1, 2)).all() for _, images in rows)  # every character has mapped points
+
+
+def test_cli_report_out_elsewhere_and_missing_database(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "results"
+    build_fixture(out)
+    report = tmp_path / "docs" / "report.md"
+    assert main(["report", str(out), "--out", str(report)]) == 0
+    assert capsys.readouterr().out.strip() == str(report)
+    links = re.findall(r"!\[[^\]]+\]\(([^)]+)\)", report.read_text(encoding="utf-8"))
+    assert links and all(link.startswith("../results/figures/") for link in links)  # relative to the report
+    assert all((report.parent / link).is_file() for link in links)
+    assert main(["report", str(tmp_path / "empty")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "results.sqlite" in err and "gslbench run" in err
+
+
+def test_runner_shaped_config_gives_title_and_description(problem_report: str) -> None:
+    assert problem_report.startswith("# gslbench report: Paper replication\n\nThe paper's protocol.\n")
+    assert "Seeds in the config: [0, 1, 2]" in problem_report

@@ -1,0 +1,172 @@
+"""The runner: test conditions, and a cell as a pure function returning timed rows."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import benchmark.runner as runner
+from benchmark.config import Robustness
+from benchmark.matrix import Cell, canonical_json, cell_key
+from benchmark.runner import conditions, needed_specs, run_cell
+from benchmark.schema import RESULT_COLUMNS
+from datasets.dataset import Dataset
+from datasets.spec import Corruption, DatasetSpec
+from gslbench_plugin_example import NearestCentroid, RaisesInFit
+from methods.base import ImageMethod
+
+SPEC = DatasetSpec(train_per_room=4, test_per_room=3, seed=0)
+
+
+def synthetic(spec: DatasetSpec) -> Dataset:
+    """Three rectangular 'rooms' of different sizes, their walls sampled with noise set by the spec."""
+    rng = np.random.default_rng([spec.seed, int(spec.test_corruption.sonar * 100)])
+    sizes = [(4.0, 3.0), (9.0, 5.0), (6.0, 11.0)]
+    sets = [(r, "train") for r in range(3) for _ in range(spec.train_per_room)]
+    sets += [(r, "test") for r in range(3) for _ in range(spec.test_per_room)]
+    points, offsets, poses, pose_offsets = [], [0], [], [0]
+    for room, _split in sets:
+        w, h = sizes[room]
+        t = rng.uniform(0, 1, 200)
+        side = rng.integers(0, 4, 200)
+        xy = np.where(side[:, None] < 2, np.c_[t * w, (side % 2) * h], np.c_[(side % 2) * w, t * h])
+        xy = xy + rng.normal(0, 0.1, xy.shape) + rng.uniform(-3, 3, 2)
+        points.append(xy)
+        offsets.append(offsets[-1] + len(xy))
+        poses.append(np.zeros((1, 3)))
+        pose_offsets.append(pose_offsets[-1] + 1)
+    n = len(sets)
+    return Dataset(
+        points=np.concatenate(points), offsets=np.array(offsets), point_pose=np.repeat(np.arange(n), 200),
+        poses_true=np.concatenate(poses), poses_dr=np.concatenate(poses), pose_offsets=np.array(pose_offsets),
+        labels=np.array([r for r, _ in sets]), split=np.array([s for _, s in sets]),
+        rooms=np.array(["small", "wide", "tall"]), images=np.zeros((n, 29, 29), np.uint8), spec_json=spec.canonical_json(),
+    )
+
+
+@pytest.fixture
+def fake_data(monkeypatch):
+    """Serve synthetic datasets instead of generated ones; count the loads."""
+    loads = []
+
+    def load(spec, cache_dir, keep=1):
+        loads.append(spec)
+        return synthetic(spec)
+
+    monkeypatch.setattr(runner, "load_dataset", load)
+    return loads
+
+
+def make_cell(method: str, params: dict, spec: DatasetSpec = SPEC) -> Cell:
+    return Cell(spec=spec, method=method, params=params, variant=method, key=cell_key(spec, method, params))
+
+
+def use_methods(monkeypatch, **classes):
+    monkeypatch.setattr(runner, "load_method", lambda name: classes[name])
+
+
+def test_conditions_vary_one_axis_from_the_test_corruption():
+    rob = Robustness(sonar=(0.0, 0.3), rotation_deg=(36.0,), translation=())
+    conds = conditions(SPEC, rob)
+    assert [c.name for c in conds] == [
+        "test", "robustness:sonar=0", "robustness:sonar=0.3", "robustness:rotation_deg=36", "robustness:none=0"
+    ]
+    assert conds[0].spec == SPEC
+    base = SPEC.test_corruption
+    assert [c.spec.test_corruption for c in conds[1:]] == [
+        Corruption(0.0, base.rotation_deg, base.translation), Corruption(0.3, base.rotation_deg, base.translation),
+        Corruption(base.sonar, 36.0, base.translation), Corruption(0.0, 0.0, 0.0),
+    ]
+    for c in conds[1:]:  # fresh test sets only, same seed, rooms and training corruption
+        assert c.spec.train_per_room == 0 and c.spec.seed == SPEC.seed and c.spec.test_per_room == SPEC.test_per_room
+        assert c.spec.train_corruption == SPEC.train_corruption
+    assert [c.name for c in conditions(SPEC, None)] == ["test"]
+    cells = [make_cell("nearest-centroid", {}), make_cell("raises-in-fit", {})]
+    assert len(needed_specs(cells, rob)) == 5  # shared across cells
+
+
+def test_a_cell_gives_one_timed_row_per_condition(fake_data, monkeypatch):
+    use_methods(monkeypatch, **{"nearest-centroid": NearestCentroid})
+    cell = make_cell("nearest-centroid", {"metric": "manhattan"})
+    conds = conditions(SPEC, Robustness(sonar=(0.3,)))
+    key, rows = run_cell(cell, conds, None)
+    assert key == cell.key
+    assert [r["condition"] for r in rows] == ["test", "robustness:sonar=0.3", "robustness:none=0"]
+    for r, cond in zip(rows, conds):
+        assert set(r) == set(RESULT_COLUMNS)
+        assert r["status"] == "ok" and r["error"] is None
+        assert r["accuracy"] >= 0.85  # chance is 1/3
+        assert (r["n_train"], r["n_test"]) == (12, 9)
+        assert r["params"] == canonical_json({"metric": "manhattan"}) and r["seed"] == 0
+        assert r["dataset_key"] == cond.spec.key()
+        assert r["test_sonar"] == cond.spec.test_corruption.sonar and r["train_sonar"] == SPEC.train_corruption.sonar
+        assert r["connections"] == 0 and r["free_parameters"] == 3 * 29 * 29
+        assert r["prepare_train_ms_per_set"] > 0 and r["prepare_ms_per_set"] > 0
+        assert r["train_s"] > 0 and r["predict_s"] > 0
+        assert json.loads(r["rooms"]) == ["small", "wide", "tall"]
+        y_true, y_pred = json.loads(r["y_true"]), json.loads(r["y_pred"])
+        assert y_true == [0, 0, 0, 1, 1, 1, 2, 2, 2]
+        assert r["accuracy"] == pytest.approx(np.mean(np.array(y_true) == np.array(y_pred)))
+    assert rows[1]["train_s"] == rows[0]["train_s"]  # trained once
+    # the cell's own data once (its test sets reused), each robustness dataset once
+    assert [s.key() for s in fake_data] == [c.spec.key() for c in conds]
+
+
+class Spy(ImageMethod):
+    """Records the phase order; prepare of test sets must come after fit (Kohonen fine shifting)."""
+
+    calls: list = []
+
+    def __init__(self, random_state=None):
+        self.random_state = random_state
+
+    def prepare(self, runs):
+        Spy.calls.append(("prepare", hasattr(self, "fitted_"), len(runs)))
+        return super().prepare(runs)
+
+    def fit(self, X, y):
+        Spy.calls.append(("fit", len(X), self.random_state))
+        self.fitted_ = True
+        return self
+
+    def predict(self, X):
+        Spy.calls.append(("predict", len(X)))
+        return np.zeros(len(X), dtype=int)
+
+
+def test_phase_order_and_derived_random_state(fake_data, monkeypatch):
+    use_methods(monkeypatch, spy=Spy)
+    Spy.calls = []
+    cell = make_cell("spy", {})
+    _, rows = run_cell(cell, conditions(SPEC, Robustness(rotation_deg=(0.0,))), None)
+    seed = cell.estimator_params(Spy)["random_state"]
+    assert isinstance(seed, int) and seed == int(cell.key, 16) % 2**31
+    assert Spy.calls == [
+        ("prepare", False, 12), ("fit", 12, seed),
+        ("prepare", True, 9), ("predict", 9), ("prepare", True, 9), ("predict", 9), ("prepare", True, 9), ("predict", 9),
+    ]
+    assert rows[0]["connections"] is None and rows[0]["free_parameters"] is None  # no synapses(): unknown
+    assert rows[0]["accuracy"] == pytest.approx(1 / 3)
+
+
+def test_a_raising_method_gives_one_failed_row(fake_data, monkeypatch):
+    use_methods(monkeypatch, **{"raises-in-fit": RaisesInFit})
+    cell = make_cell("raises-in-fit", {"message": "no\nluck"})
+    _, rows = run_cell(cell, conditions(SPEC, Robustness(sonar=(0.1,))), None)
+    (row,) = rows
+    assert row["status"] == "failed" and row["condition"] == "test" and row["accuracy"] is None
+    assert row["error"].startswith("fit: RuntimeError: no luck (at gslbench_plugin_example.py:")
+    assert row["method"] == "raises-in-fit" and row["cell_key"] == cell.key
+
+
+class WrongLength(NearestCentroid):
+    def predict(self, X):
+        return super().predict(X)[:-1]
+
+
+def test_predictions_of_the_wrong_length_fail_the_cell(fake_data, monkeypatch):
+    use_methods(monkeypatch, short=WrongLength)
+    _, (row,) = run_cell(make_cell("short", {}), conditions(SPEC, None), None)
+    assert row["status"] == "failed" and row["error"].startswith("predict(test): ValueError: predict returned (8,) labels for 9")
