@@ -10,6 +10,7 @@ and the time to generate the paper's 340 data sets, warm.
 from __future__ import annotations
 
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -20,6 +21,7 @@ from tabulate import tabulate
 
 from datasets.corruption import stream_keys
 from datasets.generate import RoomModel, generate, simulate_run
+from datasets.geometry import signed_area
 from datasets.rooms import load_rooms
 from datasets.sonar import N_SECTORS, cone_offsets, ring_offsets, ring_ranges
 from datasets.spec import DatasetSpec
@@ -30,17 +32,23 @@ _FIRST_CALL = (
 )
 
 
-def _first_call_seconds(cache_dir: str | None) -> float:
-    """Import + first tiny generate in a fresh interpreter (``cache_dir``: numba cache, None = default)."""
+def _first_call_seconds(cache_dir: str | None) -> tuple[float, float]:
+    """Import + first tiny generate in a fresh interpreter: (CPU seconds, wall seconds).
+
+    ``cache_dir`` is the numba cache folder (None: the package's own ``__pycache__``).
+    """
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     out = subprocess.run([sys.executable, "-c", _FIRST_CALL], env=env, capture_output=True, text=True, check=True)
-    return float(out.stdout.strip().splitlines()[-1])
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return cpu, float(out.stdout.strip().splitlines()[-1])
 
 
 def _best_cpu_seconds(fn, repeats: int = 3) -> float:
-    """Smallest process time of ``repeats`` calls (one core; robust to other load on the machine)."""
+    """Smallest CPU time of ``repeats`` calls: one core, less disturbed by other load than wall time."""
     best = np.inf
     for _ in range(repeats):
         t = time.process_time()
@@ -84,7 +92,7 @@ def _room_rows(spec: DatasetSpec, runs: int = 20):
         args = (poses, ring, cone, g.segs, g.normals, g.seg_vertex, g.verts, np.radians(so.incidence_cutoff_deg), so.min_range, so.max_range, N_SECTORS)
         _, rays = ring_ranges(*args)
         sec = _best_cpu_seconds(lambda: ring_ranges(*args))
-        area = float(np.ptp(room.boundary[:, 0]) * np.ptp(room.boundary[:, 1]))
+        area = signed_area(room.boundary)
         rows.append([room.name, f"{area:.0f}", len(g.segs), len(poses), f"{rays / len(poses):.0f}", f"{rays / sec / 1e6:.1f}", f"{len(poses) * so.transducers / sec / 1e6:.2f}"])
         if largest is None or area > largest[0]:
             largest = (area, room.name, poses, g, rays / sec)
@@ -95,10 +103,10 @@ def main() -> None:
     """Print the simulator's speed figures."""
     spec = DatasetSpec()
     with tempfile.TemporaryDirectory() as empty:
-        cold = _first_call_seconds(empty)
-    cached = _first_call_seconds(None)
-    print(f"first call (import + 1 set), fresh interpreter: {cold:.1f} s with an empty numba cache (compile), "
-          f"{cached:.2f} s with the on-disk cache (cache=True)")
+        cold_cpu, cold_wall = _first_call_seconds(empty)
+    warm_cpu, warm_wall = _first_call_seconds(None)
+    print(f"first call (import + 1 set) in a fresh interpreter: {cold_cpu:.1f} s CPU ({cold_wall:.1f} s wall) "
+          f"with an empty numba cache (compile); {warm_cpu:.2f} s CPU ({warm_wall:.2f} s wall) with the on-disk cache")
 
     rows, (_, name, poses, g, kernel_rate), ring, cone = _room_rows(spec)
     print(tabulate(rows, headers=["room", "m²", "edges", "firings", "rays/firing", "M rays/s", "M beams/s"], disable_numparse=True))
@@ -108,7 +116,7 @@ def main() -> None:
     angles = (poses[:, 2:3] + (ring[:, None] + cone[None, :]).ravel()[None, :]).ravel()
     np_sec = _best_cpu_seconds(lambda: numpy_caster(origins, angles, g.segs), repeats=1)
     np_rate = len(angles) / np_sec
-    print(f"{name}: compiled kernel {kernel_rate / 1e6:.1f} M rays/s vs plain batched numpy caster "
+    print(f"largest room {name}: compiled kernel {kernel_rate / 1e6:.1f} M rays/s vs plain batched numpy caster "
           f"{np_rate / 1e6:.1f} M rays/s (sub-rays only): x{kernel_rate / np_rate:.1f}")
 
     generate(spec.replace(train_per_room=1, test_per_room=1))  # warm: kernels loaded, pages touched

@@ -24,7 +24,9 @@ from benchmark.config import BenchmarkConfig, Execution, load_config
 from benchmark.matrix import Cell, expand, skip_reason
 from benchmark.progress import Progress
 from benchmark.provenance import git_commit, machine, package_versions
-from benchmark.runner import Condition, cache_path, conditions, ensure_dataset, needed_specs, run_cell, skipped_row
+from benchmark.runner import (
+    Condition, cache_path, conditions, generate_datasets, needed_specs, run_cell, skipped_row,
+)
 from benchmark.store import CSV_NAME, ResultStore, utc_now
 
 
@@ -57,15 +59,15 @@ def _check_same_config(store: ResultStore, config: BenchmarkConfig, out: Path, f
 
 
 def _generate(config: BenchmarkConfig, cells: list[Cell], cache: Path, execution: Execution, quiet: bool) -> None:
+    """Generate every dataset the cells need and the cache lacks, on this machine (the cache is
+    here; Dask workers that cannot see it regenerate what they need)."""
     specs = [s for s in needed_specs(cells, config.robustness) if not cache_path(s, cache).exists()]
     if not specs:
         return
     cache.mkdir(parents=True, exist_ok=True)
     progress = Progress(total=len(specs), desc="datasets", quiet=quiet, failures=False)
-    # generated on this machine (the cache is here); Dask workers read it or regenerate
-    tasks = [(spec, str(cache)) for spec in specs]
     try:
-        for _ in execute(ensure_dataset, tasks, backend="loky", jobs=min(execution.jobs, len(specs))):
+        for _ in generate_datasets(specs, cache, execution.jobs):
             progress.update("generated")
     finally:
         progress.close()

@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import multiprocessing
 import time
 import traceback
 from collections import OrderedDict
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Iterator, Sequence
 
 import numpy as np
 
@@ -55,16 +57,19 @@ def conditions(spec: DatasetSpec, robustness: Robustness | None) -> list[Conditi
 
     ``"test"`` first; then, if ``robustness`` is given, one condition per axis and value with
     that one axis of the test corruption replaced, and ``robustness:none=0`` (all three zero).
+    A condition whose corruption is the test corruption itself uses the dataset's own test sets.
     """
     out = [Condition("test", spec)]
     if robustness is None:
         return out
-    base = spec.test_corruption
+
+    def at(corruption: Corruption) -> DatasetSpec:
+        return spec if corruption == spec.test_corruption else robustness_spec(spec, corruption)
+
     for axis in ROBUSTNESS_AXES:
         for value in getattr(robustness, axis):
-            corruption = dataclasses.replace(base, **{axis: value})
-            out.append(Condition(f"robustness:{axis}={value:g}", robustness_spec(spec, corruption)))
-    out.append(Condition("robustness:none=0", robustness_spec(spec, Corruption(0.0, 0.0, 0.0))))
+            out.append(Condition(f"robustness:{axis}={value:g}", at(dataclasses.replace(spec.test_corruption, **{axis: value}))))
+    out.append(Condition("robustness:none=0", at(Corruption(0.0, 0.0, 0.0))))
     return out
 
 
@@ -86,11 +91,32 @@ def cache_path(spec: DatasetSpec, cache_dir: Path) -> Path:
     return cache_dir / f"{spec.key()}.npz"
 
 
-def ensure_dataset(spec: DatasetSpec, cache_dir: str) -> None:
-    """Generate ``spec``'s dataset into ``cache_dir`` unless it is there already."""
+def ensure_dataset(spec: DatasetSpec, cache_dir: str) -> str:
+    """Generate ``spec``'s dataset into ``cache_dir`` unless it is there already; return its key."""
     from datasets.generate import load_or_generate
 
     load_or_generate(spec, cache_dir=Path(cache_dir))
+    return spec.key()
+
+
+def generate_datasets(specs: Sequence[DatasetSpec], cache_dir: Path, jobs: int) -> Iterator[str]:
+    """Fill the cache with the datasets of ``specs``, ``jobs`` at a time; yield each key when done.
+
+    A process pool of its own (not joblib's reusable loky pool), so that the cells' workers
+    start fresh: loky measures a worker's reference memory after its first task and restarts
+    workers that outgrow it, and a dataset-generating first task would make that reference small.
+    """
+    if jobs == 1 or len(specs) == 1:
+        for spec in specs:
+            yield ensure_dataset(spec, str(cache_dir))
+        return
+    pool = ProcessPoolExecutor(max_workers=min(jobs, len(specs)), mp_context=multiprocessing.get_context("spawn"))
+    try:
+        futures = [pool.submit(ensure_dataset, spec, str(cache_dir)) for spec in specs]
+        for future in as_completed(futures):
+            yield future.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def load_dataset(spec: DatasetSpec, cache_dir: str | None, keep: int = 1) -> Dataset:
@@ -149,6 +175,35 @@ def _ms_per_set(seconds: float, n: int) -> float | None:
     return 1000.0 * seconds / n if n else None
 
 
+@dataclass
+class _Phase:
+    """The phase a cell is in, named in its error text if it fails."""
+
+    name: str = "load method"
+
+
+def _test(estimator: Any, data: Dataset, cond: Condition, phase: _Phase) -> dict[str, Any]:
+    """Prepare (timed) and predict (timed) a dataset's test sets with a fitted estimator."""
+    test = data.indices("test")
+    y_true = data.labels[test]
+    phase.name = f"prepare({cond.name})"
+    t0 = time.perf_counter()
+    Xt = estimator.prepare(data.runs("test"))
+    prepare_s = time.perf_counter() - t0
+    phase.name = f"predict({cond.name})"
+    t0 = time.perf_counter()
+    y_pred = np.asarray(estimator.predict(Xt))
+    predict_s = time.perf_counter() - t0
+    if y_pred.shape != y_true.shape:
+        raise ValueError(f"predict returned {y_pred.shape} labels for {len(y_true)} test sets")
+    return {
+        "n_test": len(test), "accuracy": float(np.mean(y_pred == y_true)) if len(test) else None,
+        "prepare_ms_per_set": _ms_per_set(prepare_s, len(test)), "predict_s": predict_s,
+        "rooms": json.dumps([str(r) for r in data.rooms]),
+        "y_true": json.dumps([int(v) for v in y_true]), "y_pred": json.dumps([int(v) for v in y_pred]),
+    }
+
+
 def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> tuple[str, list[dict[str, Any]]]:
     """Train the cell's method once and test it on every condition.
 
@@ -168,56 +223,42 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
         One row per condition (columns of :data:`benchmark.schema.RESULT_COLUMNS`), or a
         single ``"failed"`` row naming the phase and the error if anything raised.
     """
-    phase = "load method"
+    phase = _Phase()
     try:
         cls = load_method(cell.method)
-        phase = "load dataset"
+        phase.name = "load dataset"
         keep = len({cond.spec.key() for cond in conds})  # the next cell of this seed needs the same ones
         data = load_dataset(cell.spec, cache_dir, keep)
         train = data.indices("train")
-        phase = "init"
+        phase.name = "init"
         estimator = cls(**cell.estimator_params(cls))
-        phase = "prepare(train)"
+        phase.name = "prepare(train)"
         t0 = time.perf_counter()
         X = estimator.prepare(data.runs("train"))
         prepare_train = time.perf_counter() - t0
-        phase = "fit"
+        phase.name = "fit"
         t0 = time.perf_counter()
         estimator.fit(X, data.labels[train])
         train_s = time.perf_counter() - t0
         del X
-        phase = "synapses"
+        phase.name = "synapses"
         synapses = estimator.synapses()
         rows = []
+        tested: dict[str, dict[str, Any]] = {}  # dataset key -> its test results (a spec is tested once)
         for cond in conds:
-            phase = f"load dataset ({cond.name})"
-            test_data = data if cond.spec == cell.spec else load_dataset(cond.spec, cache_dir, keep)
-            test = test_data.indices("test")
-            y_true = test_data.labels[test]
-            phase = f"prepare({cond.name})"
-            t0 = time.perf_counter()
-            Xt = estimator.prepare(test_data.runs("test"))
-            prepare_s = time.perf_counter() - t0
-            phase = f"predict({cond.name})"
-            t0 = time.perf_counter()
-            y_pred = np.asarray(estimator.predict(Xt))
-            predict_s = time.perf_counter() - t0
-            if y_pred.shape != y_true.shape:
-                raise ValueError(f"predict returned {y_pred.shape} labels for {len(y_true)} test sets")
+            key = cond.spec.key()
+            if key not in tested:
+                phase.name = f"load dataset ({cond.name})"
+                test_data = data if cond.spec == cell.spec else load_dataset(cond.spec, cache_dir, keep)
+                tested[key] = _test(estimator, test_data, cond, phase)
             row = _base_row(cell, cond)
             row.update(
-                n_train=len(train), n_test=len(test),
-                accuracy=float(np.mean(y_pred == y_true)) if len(test) else None,
+                tested[key], n_train=len(train), prepare_train_ms_per_set=_ms_per_set(prepare_train, len(train)),
+                train_s=train_s, status="ok",
                 connections=None if synapses is None else int(synapses.connections),
                 free_parameters=None if synapses is None else int(synapses.free_parameters),
-                prepare_train_ms_per_set=_ms_per_set(prepare_train, len(train)),
-                prepare_ms_per_set=_ms_per_set(prepare_s, len(test)),
-                train_s=train_s, predict_s=predict_s, status="ok",
-                rooms=json.dumps([str(r) for r in test_data.rooms]),
-                y_true=json.dumps([int(v) for v in y_true]),
-                y_pred=json.dumps([int(v) for v in y_pred]),
             )
             rows.append(row)
         return cell.key, rows
     except Exception as exc:  # noqa: BLE001 -- a failing cell is recorded, and the run goes on
-        return cell.key, [_failed_row(cell, phase, exc)]
+        return cell.key, [_failed_row(cell, phase.name, exc)]

@@ -1,12 +1,11 @@
-"""Plane geometry of rooms: polygons, segments, point tests and the exact ray-segment kernel.
+"""Plane geometry of rooms: polygons, segments, intersections and point tests (numpy).
 
-The numpy functions serve validation and tests (small inputs, clarity first); the numba
-functions are the inner kernels of the sonar caster and the planner.
+Used for room validation, furniture changes and tests: small inputs, clarity first. The
+compiled ray caster lives in :mod:`datasets.sonar`, the planner's grid in :mod:`datasets.cspace`.
 """
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 
@@ -149,23 +148,3 @@ def point_segment_distance(points: np.ndarray, segments: np.ndarray) -> np.ndarr
     t = np.clip(np.sum((pts - a) * d, axis=-1) / dd, 0.0, 1.0)
     foot = a + t[..., None] * d
     return np.hypot(*(pts - foot).transpose(2, 0, 1))
-
-
-@numba.njit(cache=True, fastmath=False, inline="always")
-def ray_segment_t(ox: float, oy: float, dx: float, dy: float, x0: float, y0: float, x1: float, y1: float) -> float:
-    """Distance along the unit ray (o, d) to the segment (x0, y0)-(x1, y1); ``inf`` if missed.
-
-    Grazing (parallel) segments are missed; a hit exactly at an endpoint counts.
-    """
-    ex = x1 - x0
-    ey = y1 - y0
-    denom = dx * ey - dy * ex
-    if denom == 0.0:
-        return np.inf
-    wx = x0 - ox
-    wy = y0 - oy
-    t = (wx * ey - wy * ex) / denom
-    u = (wx * dy - wy * dx) / denom
-    if t > 1e-12 and u >= 0.0 and u <= 1.0:
-        return t
-    return np.inf

@@ -158,7 +158,7 @@ def explore(free, cells, x0, y0, h, keys, waypoints, min_leg, fire_every, c_rot,
     cnt = np.array([1, 0, 0], dtype=np.int64)
     work = astar_workspace(free)
     sw_slot = min(waypoints, int(stream_uniform(kp, 3) * (waypoints + 1)))
-    draw, sw_firing = 4, -1
+    sw_firing = -1
     for step in range(waypoints + 1):
         if step == sw_slot:  # the south-west leg (§4.1), re-aimed after each round's drift
             for rnd in range(SW_ROUNDS):
@@ -168,9 +168,9 @@ def explore(free, cells, x0, y0, h, keys, waypoints, min_leg, fire_every, c_rot,
                 _drive(free, x0, y0, h, tx, ty, st, cnt, true, dr, kt, kl, fire_every, c_rot, c_trans, work)
             sw_firing = cnt[0] - 1
         if step < waypoints:
-            for _ in range(_WAYPOINT_TRIES):
-                tx, ty = _random_point(free, cells, x0, y0, h, kp, draw)
-                draw += 3
+            # candidate k of waypoint `step` is always the same draw: paired across corruption levels
+            for k in range(_WAYPOINT_TRIES):
+                tx, ty = _random_point(free, cells, x0, y0, h, kp, 4 + 3 * (step * _WAYPOINT_TRIES + k))
                 if np.hypot(tx - st[0], ty - st[1]) >= min_leg:
                     break
             _drive(free, x0, y0, h, tx, ty, st, cnt, true, dr, kt, kl, fire_every, c_rot, c_trans, work)

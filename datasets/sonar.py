@@ -18,9 +18,10 @@ Echo model (after Kuc [24], Barshan & Kuc [1] and the Polaroid 6500 data [33]):
 The transducers sit at the robot's centre, evenly spaced from its heading.
 
 Speed: one compiled kernel per run loops over firings. Per firing it computes every
-vertex's bearing once, bins each edge into the angular sectors it covers as seen from the
-robot, and casts each ray only against the edges of its sector. Rays per second count every
-sub-ray and every corner line-of-sight ray.
+vertex's bearing and every edge's distance once, bins each edge into the angular sectors it
+covers as seen from the robot, and casts each ray only against the edges of its sector,
+skipping those farther than the best hit so far. Rays per second count every sub-ray and
+every corner line-of-sight ray.
 """
 
 from __future__ import annotations
@@ -31,7 +32,6 @@ import numba
 import numpy as np
 
 from datasets.corruption import six_sigma
-from datasets.geometry import ray_segment_t
 
 #: angular sectors for the per-firing edge culling (measured: see ``gslbench perf simulator``)
 N_SECTORS = 64
@@ -91,15 +91,15 @@ def cone_offsets(beam_deg: float, sub_rays: int) -> np.ndarray:
 def _nearest(ox, oy, dx, dy, segs, dmin, items, q, count, skip_a, skip_b, limit):
     """Nearest edge hit closer than ``limit`` along a unit ray, among ``items[q, :count]``.
 
-    ``items[q]`` are sorted by ``dmin`` (each edge's distance from the origin), so the scan stops
-    at the first edge that cannot be nearer than the best hit so far. Edges ``skip_a`` and
-    ``skip_b`` are ignored. Returns ``(t, edge)``, ``(inf, -1)`` if none.
+    Edges whose distance from the origin (``dmin``) is no less than the best hit so far are
+    skipped without an intersection test. Edges ``skip_a`` and ``skip_b`` are ignored.
+    Returns ``(t, edge)``, ``(inf, -1)`` if none.
     """
     best_t, best_s = limit, -1
     for k in range(count):
         s = items[q, k]
-        if dmin[s] >= best_t:
-            break
+        if dmin[s] >= best_t:  # cannot be nearer than the best hit so far
+            continue
         if s == skip_a or s == skip_b:
             continue
         ex, ey = segs[s, 2] - segs[s, 0], segs[s, 3] - segs[s, 1]
@@ -194,9 +194,9 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
             ex, ey = segs[s, 2] - segs[s, 0], segs[s, 3] - segs[s, 1]
             t = min(1.0, max(0.0, -(ax * ex + ay * ey) / (ex * ex + ey * ey)))
             dmin[s] = np.hypot(ax + t * ex, ay + t * ey)
-        # bin every edge, nearest first, into the sectors its angular extent covers
+        # bin every edge into the sectors its angular extent covers
         sec_count[:] = 0
-        for s in np.argsort(dmin):
+        for s in range(n_s):
             a0, a1 = v_ang[seg_vertex[s, 0]], v_ang[seg_vertex[s, 1]]
             span = (a1 - a0 + np.pi) % two_pi - np.pi
             lo = a0 if span >= 0 else a1

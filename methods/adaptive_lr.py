@@ -48,7 +48,7 @@ class DeltaBarDelta(torch.optim.Optimizer):
         self,
         params: Iterable[torch.Tensor] | Iterable[dict],
         lr: float = 0.003,
-        kappa: float = 0.0005,
+        kappa: float = 0.01,
         phi: float = 0.5,
         theta: float = 0.7,
     ) -> None:

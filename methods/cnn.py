@@ -106,7 +106,7 @@ class LeNetClassifier(ImageMethod):
         kernel: int = 5,
         hidden: int = 0,
         pad_to: int = 32,
-        epochs: int = 40,
+        epochs: int = 30,
         batch_size: int = 16,
         learning_rate: float = 0.005,
         weight_decay: float = 0.0,

@@ -1,26 +1,30 @@
-"""Beyond the paper: localisation that survives dead-reckoning drift, by map matching per leg.
+"""Beyond the paper: localisation that survives dead-reckoning drift, by map matching.
 
 The paper's characters are mapped from dead reckoning (§2.2), so every turn's heading error
 rotates the rest of the run (§2.2.2); at its largest test corruption the paper's methods lose
-most of their accuracy to that. :class:`DriftMatchClassifier` undoes the drift instead of
-learning to tolerate it:
+most of their accuracy to that. :class:`DriftMatchClassifier` matches each run against maps
+learned from the training runs, searching the run's rotation as well as its translation:
 
 - **maps, no floor plans**: each room's map is a likelihood field (:mod:`methods.drift_fields`)
   of its own 16 training runs, registered to one another by the same alignment as at recall
   (run 0 placed by gross shifting, §4.3, then every run aligned to the growing map; then every
   run realigned to the map of all, ``map_passes`` times);
-- **recall**: a test run is placed in every room's map -- a global search over rotations and
-  all translations (:mod:`methods.drift_global`), a local rigid refinement, then the
-  *per-leg chain*: the heading of every turn is corrected in order, each correction rotating
-  the rest of the run about that turn's pivot (:mod:`methods.drift_legs`); the room whose map
-  gives the corrected run the highest mean log-likelihood per point wins.
+- **recall**: a test run is placed in every room's map -- a global search over rotations
+  (default +-45 degrees; 180 for any heading) and all translations (:mod:`methods.drift_global`),
+  then a local rigid refinement (shifts, rotations, finer shifts: fine shifting over rotations,
+  §5.1, against maps instead of Kohonen meshes); the room whose map gives the placed run the
+  highest mean log-likelihood per point wins;
+- **per-leg chain** (``leg_correction=True``, off by default): after the rigid placement, the
+  heading of every turn is corrected in order, each correction rotating the rest of the run
+  about that turn's pivot (:mod:`methods.drift_legs`). It undoes drift, but it also lets a
+  wrong room's map bend a run into shape; measured at the paper's corruption it costs
+  accuracy (``benchmark/drift_study.py``), so it is an option.
 
 It uses only what the robot knows (mapped points and dead-reckoned poses, in order) and the
 assumption that it turns in place and then drives straight (§2.2.2). Options switch each idea
-off for the study (``benchmark/drift_study.py``): ``leg_correction=False`` is rigid map
-matching (fine shifting over rotations against per-room maps), ``rotation_range_deg=0`` with
-``leg_correction=False`` is translation-only fine shifting, ``map_passes=0`` pools the
-gross-shifted training runs unregistered.
+on or off for the study (``benchmark/drift_study.py``): ``rotation_range_deg=0`` is
+translation-only fine shifting, ``map_passes=0`` pools the gross-shifted training runs
+unregistered, ``leg_correction=True`` adds the per-leg chain (in the maps' registration too).
 """
 
 from __future__ import annotations
@@ -101,8 +105,6 @@ class DriftMatchClassifier(Method):
         ``delta**2 / (2 sigma**2)`` nats against the points' log-likelihood).
     window_legs : int
         Legs whose points decide each turn's correction.
-    chain_passes : int
-        Passes of the chain (each starts from the last one's placement of leg 0).
     max_points : int
         Points per run used for alignment and scoring (every k-th point of each leg).
     map_passes : int
@@ -128,12 +130,11 @@ class DriftMatchClassifier(Method):
         rotation_range_deg: float = 45.0,
         rotation_step_deg: float = 5.0,
         candidates: int = 3,
-        leg_correction: bool = True,
+        leg_correction: bool = False,
         max_turn_error_deg: float = 30.0,
         turn_step_deg: float = 1.0,
         turn_prior_deg: float = 10.0,
-        window_legs: int = 2,
-        chain_passes: int = 1,
+        window_legs: int = 4,
         max_points: int = 600,
         map_passes: int = 2,
         map_margin_m: float = 1.0,
@@ -151,7 +152,6 @@ class DriftMatchClassifier(Method):
         self.turn_step_deg = turn_step_deg
         self.turn_prior_deg = turn_prior_deg
         self.window_legs = window_legs
-        self.chain_passes = chain_passes
         self.max_points = max_points
         self.map_passes = map_passes
         self.map_margin_m = map_margin_m
@@ -178,7 +178,7 @@ class DriftMatchClassifier(Method):
                 raise InputError(f"{name} = {value!r}: must be a number >= 0")
         if not _is_number(self.outlier_weight) or not 0 < self.outlier_weight < 1:
             raise InputError(f"outlier_weight = {self.outlier_weight!r}: must be a number in (0, 1)")
-        for name, lo in (("candidates", 1), ("window_legs", 1), ("chain_passes", 1), ("max_points", 1), ("map_passes", 0)):
+        for name, lo in (("candidates", 1), ("window_legs", 1), ("max_points", 1), ("map_passes", 0)):
             value = getattr(self, name)
             if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < lo:
                 raise InputError(f"{name} = {value!r}: must be an integer >= {lo}")
@@ -188,7 +188,7 @@ class DriftMatchClassifier(Method):
     # ------------------------------------------------------------------ phases
     def prepare(self, runs: Sequence[Run]) -> list[Legs] | DriftFit:
         """Legs of every run (unfitted), or their recall against every room's map (fitted)."""
-        legs = [thin_legs(split_legs(run), self.max_points) for run in runs]
+        legs = [split_legs(run) for run in runs]
         if not hasattr(self, "maps_"):
             return legs
         return DriftFit(self._recall(legs), legs)
@@ -220,7 +220,7 @@ class DriftMatchClassifier(Method):
     # ------------------------------------------------------------------ internals
     def _radius(self) -> float:
         # a run's points lie within the sonar range (10.7 m) of its trajectory; 11 m around the
-        # median keeps all but far outliers of the built-in rooms (at most 16 m x 12.7 m, §4)
+        # centroid keeps all but far outliers of the built-in rooms (at most 16 m x 12.7 m, §4)
         return 11.0
 
     def _field(self, points: np.ndarray, coarse: bool) -> Field:
@@ -251,10 +251,15 @@ class DriftMatchClassifier(Method):
         n = int(np.floor(self.rotation_range_deg / self.rotation_step_deg + 1e-9))
         return np.radians(self.rotation_step_deg * np.arange(-n, n + 1))
 
-    def _align(self, legs: Legs, maps: _Maps) -> list[tuple[float, np.ndarray]]:
-        """Per room: (sum of field values of the aligned points, the aligned points)."""
-        if len(legs.points) == 0:
-            return [(0.0, legs.points.copy()) for _ in maps.fine]
+    def _align(self, full: Legs, maps: _Maps) -> list[tuple[float, np.ndarray]]:
+        """Per room: (sum of field values of all the aligned points, the aligned points).
+
+        The placement is searched with at most ``max_points`` points of the run, then scored
+        with all of them.
+        """
+        if len(full.points) == 0:
+            return [(0.0, full.points.copy()) for _ in maps.fine]
+        legs = thin_legs(full, self.max_points)
         cands = global_candidates(legs.points, maps.coarse, self._angles(), self.candidates)
         px, py = np.ascontiguousarray(legs.points[:, 0]), np.ascontiguousarray(legs.points[:, 1])
         coarse_pts = legs.points[:: max(1, len(legs.points) // REFINE_POINTS)]
@@ -263,18 +268,19 @@ class DriftMatchClassifier(Method):
         out = []
         for r, field in enumerate(maps.fine):
             inv_h = 1.0 / field.cell
-            best_score, best_points = -np.inf, legs.points
+            best_score, best_points = -np.inf, full.points
             for angle, tx, ty, _ in cands[r]:
                 base = self._refine(coarse_pts, np.array([angle, tx, ty]), field, maps.coarse.cell)
-                score = field.score(apply_transforms(legs, np.repeat(base[None], legs.n_legs, axis=0)))
                 transforms = np.repeat(base[None], legs.n_legs, axis=0)
+                penalty = 0.0
                 if self.leg_correction:
-                    for _ in range(self.chain_passes):
-                        transforms = chain_search(px, py, legs.starts, legs.pivots, base, deltas, prior, self.window_legs, field.values, field.x0, field.y0, inv_h)
-                        turn_d = np.diff(np.concatenate([[base[0]], transforms[:, 0]]))
-                        score = field.score(apply_transforms(legs, transforms)) - prior * float(np.sum(turn_d**2))
-                        base = transforms[0].copy()
-                aligned = apply_transforms(legs, transforms)
+                    transforms = chain_search(
+                        px, py, legs.starts, legs.pivots, base, deltas, prior, self.window_legs, field.values, field.x0, field.y0, inv_h
+                    )
+                    turns = np.diff(transforms[:, 0], prepend=transforms[0, 0])
+                    penalty = prior * float(np.sum(turns**2)) * len(full.points) / max(len(legs.points), 1)
+                aligned = apply_transforms(full, transforms)
+                score = field.score(aligned) - penalty
                 if score > best_score:
                     best_score, best_points = score, aligned
             out.append((best_score, best_points))

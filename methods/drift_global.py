@@ -1,6 +1,6 @@
 """Global placement of a cloud in every room's map: rotations x all translations, by FFT.
 
-For each candidate rotation about the cloud's median, the rotated cloud is binned on a coarse
+For each candidate rotation about the cloud's centroid, the rotated cloud is binned on a coarse
 lattice and cross-correlated with every room's coarse field at once (FFT): the correlation at a
 lag is the cloud's field score for that translation. The best lags of each room give the
 candidate placements that :mod:`methods.drift` then refines.
@@ -31,7 +31,7 @@ class CoarseBank:
     size : int
         Side of the padded lattice, cells.
     radius : float
-        Half-side of the square around the cloud's median that is binned, metres.
+        Half-side of the square around the cloud's centroid that is binned, metres.
     """
 
     spectra: np.ndarray
@@ -76,7 +76,7 @@ def global_candidates(points: np.ndarray, bank: CoarseBank, angles: np.ndarray, 
         room's frame. Rooms with fewer local maxima repeat their best.
     """
     n_rooms, size, cell = len(bank.spectra), bank.size, bank.cell
-    centre = np.median(points, axis=0)
+    centre = points.mean(axis=0)
     cloud_cells = int(np.ceil(2 * bank.radius / cell))
     rasters = np.zeros((len(angles), size * size), dtype=np.float32)
     c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]

@@ -12,15 +12,17 @@ offset, then y offset) -- exactly what ``numpy.argmin`` over a brute-force loop 
 
 The fast search (:func:`fine_shift_search`) gives the same candidate and the same score:
 
-1. :class:`DistanceTable` stores, per room, the distance to the nearest node on a lattice of
-   spacing ``h = step / sub``, so that every candidate translation is a whole number of cells;
+1. :class:`~methods.fine_shift_table.DistanceTable` stores, per room, the distance to the
+   nearest node on a lattice of spacing ``h = step / sub``, so that every candidate translation
+   is a whole number of cells;
 2. each point is snapped to a lattice *anchor*, and the approximate score of every candidate
    is a sum of table look-ups (one compiled loop for all rooms and translations);
-3. the approximation error is bounded (see :meth:`DistanceTable.anchors`), which gives a lower
-   and an upper bound on every candidate's exact score; candidates are re-scored exactly, by
-   the very function the brute force uses, in increasing order of their lower bound, until the
-   next lower bound exceeds the best exact score found. Every candidate that could beat or tie
-   the best is therefore scored exactly, so the argmin and its tie-break are the brute force's.
+3. the approximation error is bounded (:meth:`~methods.fine_shift_table.DistanceTable.anchors`),
+   which gives a lower and an upper bound on every candidate's exact score; candidates are
+   scored in full, in increasing order of their lower bound, until the next lower bound exceeds
+   the best score found. Every candidate that could beat or tie the best is therefore scored
+   exactly (:func:`compiled_score`, bit-identical to :func:`nearest_node_score`), so the argmin
+   and its tie-break are the brute force's.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ import numba
 import numpy as np
 
 from methods.fine_shift_table import DistanceTable
+
 
 # ---------------------------------------------------------------------- candidates
 def shift_offsets(shift_range_m: float, shift_step_m: float) -> np.ndarray:
@@ -87,8 +90,8 @@ def rotate_about_centroid(points: np.ndarray, angle_deg: float) -> np.ndarray:
 def nearest_node_score(points: np.ndarray, nodes: np.ndarray) -> float:
     """Mean over the points of the Euclidean distance to the nearest node (the exact score).
 
-    One vectorised (n_points x n_nodes) computation; the brute force and the fast search both
-    score with this function, so their scores are bit-identical.
+    One vectorised (n_points x n_nodes) numpy computation: the brute force's scorer.
+    :func:`compiled_score` computes the same value bit for bit.
 
     Parameters
     ----------
@@ -145,8 +148,8 @@ def _nearest_distances(xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.nd
 
 
 @numba.njit(cache=True)
-def _sum_error_bound(n_points: int, score: float) -> float:
-    """Bound on |sequential mean - numpy's pairwise mean| of ``n_points`` non-negative values.
+def _sum_error_bound(n_points: int, score: float | np.ndarray) -> float | np.ndarray:
+    """Bound on |sequential mean - numpy's pairwise mean| of ``n_points`` non-negative values (elementwise).
 
     Either summation order errs by less than (n - 1) u sum (u = 2**-53); the factor 8 is a
     margin on top of that textbook bound.
@@ -268,7 +271,7 @@ def fine_shift_search(
         nx, ny = (np.ascontiguousarray(nodes[:, k]) for k in (0, 1))
         done = _refine(px, py, order // n_shifts, all_shifts[order], lo[order], nx, ny, approx_exact)
         order, approx_exact = order[:done], approx_exact[:done]
-        margin = 8.0 * (len(cloud) + 4) * 2.0**-53 * approx_exact + 1e-300  # _sum_error_bound, vectorised
+        margin = _sum_error_bound(len(cloud), approx_exact)
         ceiling = (approx_exact + margin).min()
         best, best_k = np.inf, -1
         for k in np.sort(order[approx_exact - margin <= ceiling]):

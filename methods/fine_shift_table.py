@@ -189,10 +189,11 @@ class DistanceTable:
         order = np.lexsort((cj, ci, sigma, rho))  # neighbouring look-ups: cache-friendly
         width = 2 * self.n_steps + 1
         n_rooms = self.values.shape[4]
-        acc = np.zeros((width, width * n_rooms), dtype=np.int64)
+        # int32 sums are exact while n_points * 65535 < 2**31 (and vectorise twice as wide)
+        acc = np.zeros((width, width * n_rooms), dtype=np.int32 if len(points) < 2**15 else np.int64)
         rows = self.values.reshape(*self.values.shape[:3], -1)
         _accumulate(rows, n_rooms, rho[order], sigma[order], ci[order], cj[order], self.n_steps, acc)
-        scores = acc.reshape(width * width, n_rooms).T * (self.quantum / len(points))
+        scores = acc.reshape(width * width, n_rooms).T.astype(np.float64) * (self.quantum / len(points))
         return scores, bound
 
     @property

@@ -134,10 +134,10 @@ class KohonenClassifier(CloudMethod):
 
     def __init__(
         self,
-        map_shape: tuple[int, int] = (10, 10),
-        sigma: float = 2.0,
+        map_shape: tuple[int, int] = (8, 8),
+        sigma: float = 1.0,
         learning_rate: float = 0.5,
-        iterations: int = 3000,
+        iterations: int = 10000,
         init: str = "pca",
         fine_shift: bool = True,
         shift_range_m: float = 0.5,

@@ -9,7 +9,8 @@ rates (delta-bar-delta). Modern options, off by default: Rprop or Adam, cross-en
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from contextlib import contextmanager
+from typing import Any, Iterator, Sequence
 
 import numpy as np
 import torch
@@ -100,7 +101,7 @@ class RFNNClassifier(ImageMethod):
         loss: str = "squared",
         optimizer: str = "delta_bar_delta",
         learning_rate: float = 0.003,
-        kappa: float = 0.0005,
+        kappa: float = 0.01,
         phi: float = 0.5,
         theta: float = 0.7,
         targets: tuple[float, float] = (0.1, 0.9),
@@ -199,7 +200,8 @@ class RFNNClassifier(ImageMethod):
         low, high = self.targets
         target = torch.full((len(x), len(self.classes_)), float(low))
         target[torch.arange(len(x)), torch.as_tensor(index)] = float(high)
-        self._train(torch.as_tensor(x), target, torch.as_tensor(index))
+        with _one_torch_thread():
+            self._train(torch.as_tensor(x), target, torch.as_tensor(index))
         return self
 
     def _initialize(self, image_shape: tuple[int, int], classes: np.ndarray) -> None:
@@ -296,7 +298,7 @@ class RFNNClassifier(ImageMethod):
         x = _images(X)
         if tuple(x.shape[1:]) != self.image_shape_:
             raise InputError(f"X images of shape {tuple(x.shape[1:])}: the network was fitted on {self.image_shape_}")
-        with torch.no_grad():
+        with torch.no_grad(), _one_torch_thread():
             return torch.sigmoid(self.network_(torch.as_tensor(x))).double().numpy()
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
@@ -320,6 +322,21 @@ class RFNNClassifier(ImageMethod):
             free_parameters=sum(layer["free_parameters"] for layer in layers.values()),
             layers=layers,
         )
+
+
+@contextmanager
+def _one_torch_thread() -> Iterator[None]:
+    """Run torch on one thread, then restore the caller's setting.
+
+    The RFNN's full-batch tensors are small (160 x 29 x 29); a second intra-op thread gains
+    little and, on cores shared with other workers, made epochs 5-10 times slower.
+    """
+    previous = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(previous)
 
 
 def _is_int(value: Any) -> bool:

@@ -8,7 +8,11 @@
 * **FEM** (§3.3): a feature's outputs at every position form its feature element matrix, and
   every FEM element is connected to every output neuron, either **uncoupled** (one weight per
   element and output) or **coupled** (one weight per feature and output, shared by all its
-  elements: the output sees "how many times a feature matches").
+  elements: the output sees "how many times a feature matches"). A coupled weight is stored
+  as the FEM size times the shared per-element weight, and multiplies the FEM's mean: the
+  same function, but its gradient has the scale of an uncoupled weight's instead of being
+  summed over every element, so one learning-rate rule suits both (with the sum, the greedy
+  rates saturated every output within a few epochs).
 
 The forward pass is one ``conv2d`` and one matrix product per region; nothing loops over
 positions. The output units' non-linearity (a sigmoid) is left to the loss and the caller:
@@ -20,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
+import numpy as np
 import torch
 from torch import nn
 from torch.nn import functional as F
@@ -79,11 +84,10 @@ class RFNN(nn.Module):
     Notes
     -----
     Small initial weights that do not saturate (§5.1): FWM weights are uniform in
-    ``±init_scale / sqrt(patch rows * patch cols)``; FEM-to-output weights are uniform in
-    ``±init_scale / sqrt(sum over output weights of m**2)``, where ``m`` is the number of FEM
-    elements the weight multiplies (1 uncoupled, the FEM size coupled), so that with every
-    FEM element near 0.5 an output's initial net input has a standard deviation of about
-    ``0.29 * init_scale`` whether the weights are coupled or not. Biases start at 0.
+    ``±init_scale / sqrt(patch rows * patch cols)`` and FEM-to-output weights in
+    ``±init_scale / sqrt(fan-in)``, the fan-in being an output's FEM elements (uncoupled) or
+    FEM means (coupled), so that with every FEM element near 0.5 an output's initial net
+    input has a standard deviation of about ``0.29 * init_scale``. Biases start at 0.
     """
 
     def __init__(
@@ -110,7 +114,7 @@ class RFNN(nn.Module):
         self.fwm = nn.ParameterList()
         self.hidden_bias = nn.ParameterList()
         self.out_weight = nn.ParameterList()
-        out_range = init_scale / self._output_norm(features) ** 0.5
+        out_range = init_scale / self._output_fan_in(features) ** 0.5
         for region, n in zip(self.regions, features):
             self.fwm.append(nn.Parameter(self._uniform((n, *self.patch), self._fwm_range(), generator, dtype)))
             self.hidden_bias.append(nn.Parameter(torch.zeros(n, dtype=dtype)))
@@ -127,13 +131,11 @@ class RFNN(nn.Module):
             return (n_features, self.n_outputs)
         return (n_features, *self.fem_shape(region), self.n_outputs)
 
-    def _output_norm(self, features: Sequence[int]) -> int:
-        """Sum over FEM-to-output weights of (FEM elements the weight multiplies) squared, per output."""
-        total = 0
-        for region, n in zip(self.regions, features):
-            rows, cols = self.fem_shape(region)
-            total += n * (rows * cols) ** 2 if self.coupled else n * rows * cols
-        return max(total, 1)
+    def _output_fan_in(self, features: Sequence[int]) -> int:
+        """Inputs of an output neuron: FEM elements (uncoupled) or FEM means (coupled)."""
+        if self.coupled:
+            return sum(features)
+        return sum(n * int(np.prod(self.fem_shape(region))) for region, n in zip(self.regions, features))
 
     def _fwm_range(self) -> float:
         return self.init_scale / (self.patch[0] * self.patch[1]) ** 0.5
@@ -167,7 +169,7 @@ class RFNN(nn.Module):
         net = self.out_bias.expand(x.shape[0], -1)
         for fem, weight in zip(self.fems(x), self.out_weight):
             if self.coupled:  # §3.3: one weight per feature and output, "how many times a feature matches"
-                net = net + fem.sum(dim=(2, 3)) @ weight
+                net = net + fem.mean(dim=(2, 3)) @ weight
             else:
                 net = net + fem.flatten(1) @ weight.reshape(-1, self.n_outputs)
         return net

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from datasets.geometry import (
-    point_segment_distance, points_in_polygon, polygon_edges, ray_segment_t, segment_intersections, self_intersection, signed_area,
+    point_segment_distance, points_in_polygon, polygon_edges, segment_intersections, self_intersection, signed_area,
 )
 
 SQUARE = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]])
@@ -55,10 +55,3 @@ def test_segment_intersections_cross_touch_parallel_collinear():
     np.testing.assert_array_equal(hit[0], [True, True, False, True, False])
     np.testing.assert_allclose(point[0, 0], [1, 1])
     np.testing.assert_allclose(point[0, 1], [2, 2])
-
-
-def test_ray_segment_t():
-    assert ray_segment_t(0.0, 0.0, 1.0, 0.0, 3.0, -1.0, 3.0, 1.0) == pytest.approx(3.0)
-    assert ray_segment_t(0.0, 0.0, -1.0, 0.0, 3.0, -1.0, 3.0, 1.0) == np.inf  # behind
-    assert ray_segment_t(0.0, 0.0, 1.0, 0.0, 3.0, 0.5, 3.0, 1.0) == np.inf  # misses
-    assert ray_segment_t(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 2.0, 0.0) == np.inf  # parallel

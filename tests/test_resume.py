@@ -88,7 +88,7 @@ def test_killed_run_resumes_to_exactly_the_uninterrupted_rows(tmp_path, config, 
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == -signal.SIGKILL
     assert 0 < n_done < N_CELLS
-    assert len(results(out)) == 2 * n_done  # two conditions per finished cell, nothing partial
+    assert len(results(out)) == 3 * n_done  # test, sonar=0.3, none=0 per finished cell: nothing partial
 
     assert main(["run", str(config), "--out", str(out), "--quiet", "--no-report"]) == 0
     assert f"{N_CELLS} cells: {n_done} already done, 0 skipped, {N_CELLS - n_done} to run" in capsys.readouterr().err
@@ -106,6 +106,7 @@ def test_a_changed_config_is_refused_unless_forced(tmp_path, config, capsys):
     out = tmp_path / "out"
     assert main(["run", str(config), "--out", str(out), "--quiet", "--no-report"]) == 0
     before = results(out)
+    capsys.readouterr()
     config.write_text(config.read_text().replace("sonar = [0.3]", "sonar = [0.2]"))
     assert main(["run", str(config), "--out", str(out), "--quiet", "--no-report"]) == 2
     err = capsys.readouterr().err
@@ -115,5 +116,5 @@ def test_a_changed_config_is_refused_unless_forced(tmp_path, config, capsys):
     after = results(out)
     assert set(before) < set(after)  # the old rows stay
     conditions = sorted({r[1] for r in after})
-    assert conditions == ["robustness:sonar=0.2", "robustness:sonar=0.3", "test"]
-    assert len(after) == 3 * N_CELLS
+    assert conditions == ["robustness:none=0", "robustness:sonar=0.2", "robustness:sonar=0.3", "test"]
+    assert len(after) == 4 * N_CELLS

@@ -107,17 +107,34 @@ def test_grow_and_prune_refuse_bad_requests(small):
 
 
 # ---------------------------------------------------------------------- scikit-learn behaviour
-def test_clone_cross_val_score_and_grid_search(small):
-    X, y = small
-    clf = RFNNClassifier(features=1, max_epochs=60, random_state=0)
+def _split(dataset, split):
+    idx = dataset.indices(split)
+    return dataset.images[idx].astype(np.float32), dataset.labels[idx]
+
+
+def test_clone_cross_val_score_and_grid_search(small_dataset):
+    X, y = _split(small_dataset, "train")  # 10 rooms x 4 sets: chance is 0.1
+    clf = RFNNClassifier(features=1, max_epochs=100, random_state=0)
     twin = clone(clf)
     assert twin.get_params() == clf.get_params() and not hasattr(twin, "network_")
     cv = StratifiedKFold(n_splits=2, shuffle=True, random_state=0)
     scores = cross_val_score(clf, X, y, cv=cv)
-    assert scores.shape == (2,) and scores.min() > 0.5  # 4 classes: chance is 0.25
+    assert scores.shape == (2,) and scores.min() > 0.5
     grid = GridSearchCV(clf, {"features": [1, 2], "coupled": [False, True]}, cv=cv).fit(X, y)
     assert set(grid.best_params_) == {"features", "coupled"} and grid.best_score_ > 0.5
     assert grid.best_estimator_.features_ == (grid.best_params_["features"],)
+    assert len(grid.cv_results_["mean_test_score"]) == 4
+
+
+def test_learns_the_default_rooms_at_reduced_size(small_dataset):
+    """The paper's network (defaults) on the 10 built-in rooms, 4 training / 4 test sets each, seed 0."""
+    method = RFNNClassifier(random_state=0)
+    X, y = method.prepare(small_dataset.runs("train")), small_dataset.labels[small_dataset.indices("train")]
+    X_test, y_test = _split(small_dataset, "test")
+    np.testing.assert_array_equal(method.prepare(small_dataset.runs("test")), X_test)
+    method.fit(X, y)
+    assert method.score(X, y) == 1.0
+    assert method.score(X_test, y_test) >= 0.6  # chance is 0.1; the full-size protocol gives about 0.8
 
 
 def test_seeded_and_deterministic(small):

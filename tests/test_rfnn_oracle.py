@@ -41,8 +41,8 @@ def oracle(x, target, regions, fwm, hbias, out_w, out_b, patch, stride, coupled,
                             for b in range(pw):
                                 z += fwm[r][f, a, b] * x[n, reg.row0 + i * sh + a, reg.col0 + j * sw + b]
                         h[n, f, i, j], dh_dz[n, f, i, j] = _act(z, activation)
-                        for k in range(n_out):
-                            w = out_w[r][f, k] if coupled else out_w[r][f, i, j, k]
+                        for k in range(n_out):  # a coupled weight is stored as FEM size x the shared weight
+                            w = out_w[r][f, k] / (rows * cols) if coupled else out_w[r][f, i, j, k]
                             net[n, k] += w * h[n, f, i, j]
         fems.append(h)
         dfems.append(dh_dz)
@@ -62,8 +62,8 @@ def oracle(x, target, regions, fwm, hbias, out_w, out_b, patch, stride, coupled,
                         dh = 0.0
                         for k in range(n_out):
                             if coupled:
-                                g_out[f, k] += dnet[n, k] * h[n, f, i, j]
-                                dh += dnet[n, k] * out_w[r][f, k]
+                                g_out[f, k] += dnet[n, k] * h[n, f, i, j] / h[0, 0].size
+                                dh += dnet[n, k] * out_w[r][f, k] / h[0, 0].size
                             else:
                                 g_out[f, i, j, k] += dnet[n, k] * h[n, f, i, j]
                                 dh += dnet[n, k] * out_w[r][f, i, j, k]

@@ -170,3 +170,15 @@ def test_predictions_of_the_wrong_length_fail_the_cell(fake_data, monkeypatch):
     use_methods(monkeypatch, short=WrongLength)
     _, (row,) = run_cell(make_cell("short", {}), conditions(SPEC, None), None)
     assert row["status"] == "failed" and row["error"].startswith("predict(test): ValueError: predict returned (8,) labels for 9")
+
+
+def test_a_robustness_level_equal_to_the_test_corruption_reuses_the_test_sets(fake_data, monkeypatch):
+    use_methods(monkeypatch, **{"nearest-centroid": NearestCentroid})
+    level = SPEC.test_corruption.rotation_deg
+    conds = conditions(SPEC, Robustness(rotation_deg=(level, 0.0)))
+    assert conds[1].name == f"robustness:rotation_deg={level:g}" and conds[1].spec == SPEC
+    assert conds[2].spec != SPEC
+    _, rows = run_cell(make_cell("nearest-centroid", {}), conds, None)
+    same = {k: v for k, v in rows[1].items() if k != "condition"}
+    assert same == {k: v for k, v in rows[0].items() if k != "condition"}  # tested once, reported for both
+    assert len(fake_data) == 3  # the cell's dataset, rotation 0, none

@@ -1,0 +1,159 @@
+"""The Kohonen baseline (``methods.kohonen``): pruning, the prepare/predict split, learning, sklearn behaviour."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sklearn.base import clone
+from sklearn.model_selection import cross_val_score
+
+from datasets.errors import InputError
+from methods.base import load_method
+from methods.fine_shift import nearest_node_score
+from methods.kohonen import KohonenClassifier, KohonenFit
+
+FAST = dict(map_shape=(5, 5), iterations=400)
+
+
+def blob_rooms(n_per_room=4, seed=0):
+    """Two 'rooms' made of two far-apart point clusters each: a mesh spanning them leaves nodes in between."""
+    rng = np.random.default_rng(seed)
+    centres = [np.array([[0.5, 0.5], [4.5, 0.5]]), np.array([[0.5, 0.5], [0.5, 3.5]])]
+    clouds, labels = [], []
+    for room, cs in enumerate(centres):
+        for _ in range(n_per_room):
+            pts = cs[rng.integers(2, size=120)] + rng.normal(0, 0.15, (120, 2))
+            clouds.append(pts - pts.min(axis=0))
+            labels.append(room)
+    return clouds, np.array(labels)
+
+
+@pytest.fixture(scope="module")
+def small(small_dataset):
+    d = small_dataset
+    km = KohonenClassifier()
+    train_clouds, test_clouds = km.prepare(d.runs("train")), km.prepare(d.runs("test"))
+    return train_clouds, d.labels[d.indices("train")], test_clouds, d.labels[d.indices("test")], d.runs("test")
+
+
+# ---------------------------------------------------------------------- dormant node pruning (§5.1)
+@pytest.mark.parametrize("min_wins", [1, 10])
+def test_pruning_removes_exactly_the_nodes_winning_too_few_points(min_wins):
+    clouds, y = blob_rooms()
+    km = KohonenClassifier(map_shape=(6, 6), iterations=2000, fine_shift=False, min_wins=min_wins).fit(clouds, y)
+    for room in range(2):
+        points = np.concatenate([c for c, lab in zip(clouds, y) if lab == room])
+        w = km.weights_[room]
+        # independent count: each training point's nearest node, by a full numpy distance matrix
+        winner = np.sqrt(((points[:, None, :] - w[None]) ** 2).sum(-1)).argmin(axis=1)
+        wins = np.bincount(winner, minlength=len(w))
+        assert np.array_equal(km.wins_[room], wins)
+        assert np.array_equal(km.nodes_[room], w[wins >= min_wins])
+        assert 0 < len(km.nodes_[room]) < len(w)  # something was pruned, something is left
+    unpruned = clone(km).set_params(prune_dormant=False).fit(clouds, y)
+    assert [len(n) for n in unpruned.nodes_] == [36, 36]
+    assert km.synapses().connections == 2 * sum(len(n) for n in km.nodes_)
+    assert unpruned.synapses().connections == unpruned.synapses().free_parameters == 2 * 2 * 36
+
+
+# ---------------------------------------------------------------------- prepare / predict contract
+def test_prepare_returns_clouds_unfitted_and_scores_fitted(small):
+    train, y, test, y_test, runs = small
+    km = KohonenClassifier(**FAST)
+    assert isinstance(train, list) and train[0].shape[1] == 2 and np.allclose(train[0].min(axis=0), 0)
+    km.fit(train, y)
+    fit = km.prepare(runs)
+    assert isinstance(fit, KohonenFit) and fit.scores.shape == (len(runs), 10) and len(fit) == len(runs)
+    assert np.array_equal(km.predict(fit), km.predict(test))
+    assert np.array_equal(km.decision_function(fit), -fit.scores)
+    assert np.array_equal(km.predict(fit), km.classes_[np.argmax(km.decision_function(test), axis=1)])
+    # a best fit is never worse than no shift at all, and shifts stay on the lattice
+    for i in range(3):
+        for room, nodes in enumerate(km.nodes_):
+            assert fit.scores[i, room] <= nearest_node_score(test[i], nodes)
+    assert np.abs(fit.shifts).max() <= 0.5 + 1e-12
+    km.fit(fit, y_test)  # a KohonenFit can be trained on too: its clouds are used
+    assert km.weights_.shape == (10, 25, 2)
+
+
+def test_without_fine_shifting_scores_are_plain_mean_distances(small):
+    train, y, test, _, _ = small
+    km = KohonenClassifier(fine_shift=False, **FAST).fit(train, y)
+    assert km.table_ is None
+    scores = -km.decision_function(test[:2])
+    expected = [[nearest_node_score(c, n) for n in km.nodes_] for c in test[:2]]
+    assert np.array_equal(scores, expected)
+
+
+def test_rotations_are_tried_when_asked(small):
+    train, y, test, _, _ = small
+    plain = KohonenClassifier(**FAST).fit(train, y)
+    turned = clone(plain).set_params(shift_rotations_deg=(-6.0, 6.0)).fit(train, y)
+    a, b = plain._recall(test[:4]), turned._recall(test[:4])
+    assert np.all(b.scores <= a.scores)  # more candidates, never a worse best fit
+    assert set(np.unique(b.rotations_deg)) <= {-6.0, 0.0, 6.0} and np.any(b.rotations_deg != 0)
+
+
+# ---------------------------------------------------------------------- learning
+def test_learns_the_default_rooms_at_reduced_size(small):
+    """10 built-in rooms, 4 training and 4 test sets each (seed 0): chance is 10 %."""
+    train, y, test, y_test, _ = small
+    km = KohonenClassifier(random_state=0).fit(train, y)
+    accuracy = np.mean(km.predict(test) == y_test)
+    plain = np.mean(clone(km).set_params(fine_shift=False).fit(train, y).predict(test) == y_test)
+    assert accuracy >= 0.6, accuracy
+    assert plain >= 0.4, plain
+    assert accuracy > plain  # §5.1: fine shifting compensates small-scale translation
+
+
+# ---------------------------------------------------------------------- scikit-learn behaviour
+def test_seeded_deterministic_and_refit_reinitialises(small):
+    train, y, _, _, _ = small
+    a = KohonenClassifier(random_state=3, **FAST).fit(train, y)
+    b = KohonenClassifier(random_state=3, **FAST).fit(train[::2], y[::2]).fit(train, y)
+    c = KohonenClassifier(random_state=4, **FAST).fit(train, y)
+    assert np.array_equal(a.weights_, b.weights_)
+    assert not np.array_equal(a.weights_, c.weights_)
+
+
+def test_clone_and_cross_val_score_on_clouds():
+    clouds, y = blob_rooms(n_per_room=6)
+    km = KohonenClassifier(map_shape=(4, 4), iterations=300, shift_range_m=0.2, random_state=0)
+    assert clone(km).get_params() == km.get_params()
+    scores = cross_val_score(km, clouds, y, cv=3)
+    assert scores.shape == (3,) and np.all(scores >= 0.5)  # the two rooms differ grossly
+
+
+def test_registered_as_kohonen():
+    assert load_method("kohonen") is KohonenClassifier
+
+
+@pytest.mark.parametrize("params, field", [
+    ({"map_shape": (0, 5)}, "map_shape"),
+    ({"map_shape": 8}, "map_shape"),
+    ({"sigma": 0}, "sigma"),
+    ({"iterations": 2.5}, "iterations"),
+    ({"init": "grid"}, "init"),
+    ({"shift_step_m": 0.0}, "shift_step_m"),
+    ({"shift_range_m": 5.0, "shift_step_m": 0.01}, "shift_range_m"),
+    ({"shift_rotations_deg": (200,)}, "shift_rotations_deg"),
+    ({"min_wins": 0}, "min_wins"),
+    ({"fine_shift": "yes"}, "fine_shift"),
+])
+def test_bad_params_are_refused_with_the_field_named(params, field):
+    reason = KohonenClassifier.invalid_reason(params)
+    assert reason is not None and reason.startswith(field)
+    clouds, y = blob_rooms(n_per_room=1)
+    with pytest.raises(InputError, match=field):
+        KohonenClassifier(**params).fit(clouds, y)
+
+
+def test_bad_inputs_are_refused():
+    clouds, y = blob_rooms(n_per_room=1)
+    with pytest.raises(InputError, match="list of clouds"):
+        KohonenClassifier().fit(np.zeros((2, 29, 29)), y)
+    with pytest.raises(InputError, match=r"X\[1\]"):
+        KohonenClassifier().fit([clouds[0], np.zeros((3, 3))], y)
+    with pytest.raises(InputError, match="not fitted"):
+        KohonenClassifier().predict(clouds)
+    assert KohonenClassifier.invalid_reason({}) is None
