@@ -5,7 +5,8 @@ full batch, with the same loss and the same optimizer (the paper's delta-bar-del
 same number of epochs; the rounds alternate so that load from other processes hits both
 alike. The figure of merit is the ratio of seconds per epoch, RFNN / plain (target <= 1.5).
 The RFNN's epochs include its per-epoch bookkeeping (error, accuracy, stop conditions); the
-plain loop does only forward, backward and update.
+plain loop does only forward, backward and update. Both run on one torch thread (the RFNN
+always trains on one, see :mod:`methods.rfnn`).
 """
 
 from __future__ import annotations
@@ -63,6 +64,7 @@ def _time_rfnn(x: np.ndarray, y: np.ndarray, features: int, epochs: int) -> floa
 
 def main() -> None:
     """Print epochs per second of both networks for 1-4 features and their ratio."""
+    torch.set_num_threads(1)
     data = load_or_generate(DatasetSpec())
     train = data.indices("train")
     x = data.images[train].astype(np.float32)
@@ -71,7 +73,7 @@ def main() -> None:
     target = torch.full((len(y), int(y.max()) + 1), 0.1)
     target[torch.arange(len(y)), torch.as_tensor(y)] = 0.9
     print(f"{len(y)} training sets of {x.shape[1]} x {x.shape[2]}, {EPOCHS} full-batch epochs x {ROUNDS} rounds, "
-          f"torch threads {torch.get_num_threads()} (best round shown)")
+          "1 torch thread (best round shown)")
     print(f"{'features':>8}  {'rfnn ep/s':>10}  {'plain ep/s':>10}  {'rfnn/plain time':>15}")
     for features in (1, 2, 3, 4):
         rfnn, plain = [], []

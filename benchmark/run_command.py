@@ -123,6 +123,8 @@ def _plan(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: s
 def _run_cells(store: ResultStore, plan: _Plan, n_cells: int, cache: Path, execution: Execution,
                run_id: str, quiet: bool) -> int:
     """Run the planned cells, committing each as it finishes; return the number that failed."""
+    if not plan.to_run:
+        return 0
     progress = Progress(total=n_cells, initial=n_cells - len(plan.to_run), quiet=quiet)
     by_key = {c.key: c for c in plan.to_run}
     tasks = [(c, plan.conditions[c.spec.key()], str(cache)) for c in plan.to_run]

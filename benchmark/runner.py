@@ -24,12 +24,14 @@ from typing import Any, Iterator, Sequence
 import numpy as np
 
 from datasets.dataset import Dataset
+from datasets.generate import load_or_generate
 from datasets.spec import Corruption, DatasetSpec
 from methods.base import load_method
 
 from benchmark.config import ROBUSTNESS_AXES, Robustness
 from benchmark.matrix import Cell, canonical_json
 from benchmark.schema import RESULT_COLUMNS
+
 
 @dataclass(frozen=True)
 class Condition:
@@ -68,7 +70,8 @@ def conditions(spec: DatasetSpec, robustness: Robustness | None) -> list[Conditi
 
     for axis in ROBUSTNESS_AXES:
         for value in getattr(robustness, axis):
-            out.append(Condition(f"robustness:{axis}={value:g}", at(dataclasses.replace(spec.test_corruption, **{axis: value}))))
+            corruption = dataclasses.replace(spec.test_corruption, **{axis: value})
+            out.append(Condition(f"robustness:{axis}={value:g}", at(corruption)))
     out.append(Condition("robustness:none=0", at(Corruption(0.0, 0.0, 0.0))))
     return out
 
@@ -93,8 +96,6 @@ def cache_path(spec: DatasetSpec, cache_dir: Path) -> Path:
 
 def ensure_dataset(spec: DatasetSpec, cache_dir: str) -> str:
     """Generate ``spec``'s dataset into ``cache_dir`` unless it is there already; return its key."""
-    from datasets.generate import load_or_generate
-
     load_or_generate(spec, cache_dir=Path(cache_dir))
     return spec.key()
 
@@ -130,8 +131,6 @@ def load_dataset(spec: DatasetSpec, cache_dir: str | None, keep: int = 1) -> Dat
     if key in _memo:
         _memo.move_to_end(key)
         return _memo[key]
-    from datasets.generate import load_or_generate
-
     folder = Path(cache_dir) if cache_dir is not None and Path(cache_dir).is_dir() else None
     data = load_or_generate(spec, cache_dir=folder)
     data = dataclasses.replace(data, points_true=None, poses_true=np.empty((0, 3)))

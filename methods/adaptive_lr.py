@@ -21,6 +21,15 @@ import torch
 from datasets.errors import InputError
 
 
+def check_settings(lr: float, kappa: float, phi: float, theta: float) -> None:
+    """Raise :class:`InputError` naming the first delta-bar-delta setting out of range."""
+    checks = (("lr", lr, lr > 0, "> 0"), ("kappa", kappa, kappa >= 0, ">= 0"),
+              ("phi", phi, 0 <= phi < 1, "in [0, 1)"), ("theta", theta, 0 <= theta < 1, "in [0, 1)"))
+    for name, value, ok, allowed in checks:
+        if not ok:
+            raise InputError(f"delta-bar-delta {name} = {value!r}: must be {allowed}")
+
+
 class DeltaBarDelta(torch.optim.Optimizer):
     """Delta-bar-delta: one learning rate per synapse, additive increase, multiplicative decrease.
 
@@ -52,10 +61,7 @@ class DeltaBarDelta(torch.optim.Optimizer):
         phi: float = 0.5,
         theta: float = 0.7,
     ) -> None:
-        for name, value, ok, allowed in (("lr", lr, lr > 0, "> 0"), ("kappa", kappa, kappa >= 0, ">= 0"),
-                                         ("phi", phi, 0 <= phi < 1, "in [0, 1)"), ("theta", theta, 0 <= theta < 1, "in [0, 1)")):
-            if not ok:
-                raise InputError(f"delta-bar-delta {name} = {value!r}: must be {allowed}")
+        check_settings(lr, kappa, phi, theta)
         super().__init__(params, dict(lr=lr, kappa=kappa, phi=phi, theta=theta))
         for group in self.param_groups:
             for p in group["params"]:

@@ -102,7 +102,9 @@ def chain_search(px, py, starts, pivots, base, deltas, prior, window, values, x0
 
     Leg ``l``'s correction rotates leg ``l`` and every later leg about the leg's pivot (as placed
     by the corrections before it); it is chosen to maximise the field score of the points of
-    legs ``l .. l + window - 1`` minus ``prior * delta**2``.
+    legs ``l .. l + window - 1`` minus ``prior * delta**2``. A window longer than one leg
+    steadies the decision on short legs but judges it partly by later legs whose own turns are
+    not corrected yet.
 
     Parameters
     ----------

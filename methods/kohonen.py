@@ -88,18 +88,24 @@ class KohonenClassifier(CloudMethod):
     - ``predict`` and ``decision_function`` accept either a :class:`KohonenFit` (then they only
       take the argmin) or a list of clouds (then they do the recall themselves, so ``clone``,
       ``cross_val_score`` and ``GridSearchCV`` work on clouds);
-    - ``fit`` accepts a list of clouds (or a :class:`KohonenFit`, whose clouds it uses).
+    - ``fit`` accepts a list of clouds (or a :class:`KohonenFit`, whose clouds it uses), and
+      builds the fine-shift lookup tables: the fine-shift parameters in force at ``fit`` are
+      the ones recall uses.
 
     Parameters
     ----------
     map_shape : (int, int)
-        Rows and columns of each room's map ([23] does not give its size).
+        Rows and columns of each room's map. [23] does not give its size, sigma or schedule;
+        the defaults (8 x 8, sigma 1, 10 000 iterations) were chosen on a separate tuning
+        dataset (seed 99), not on the benchmark's seeds: larger maps or sigma fitted worse,
+        fewer iterations clearly worse, more no better.
     sigma : float
         Initial neighbourhood radius, in map units (MiniSom's asymptotic decay).
     learning_rate : float
         Initial learning rate (MiniSom's asymptotic decay).
     iterations : int
-        Weight updates per room's map, one random training point each.
+        Weight updates per room's map, one random training point each (MiniSom's ``train``
+        with ``random_order``; about 1 s per 40 000 updates, 10 maps of 10 000 about 2.5 s).
     init : {"pca", "random"}
         "pca": nodes start on a regular mesh spanning the room's two principal axes, one
         standard deviation each way ("the Kohonen nodes are easily initialized to increments
@@ -236,6 +242,10 @@ class KohonenClassifier(CloudMethod):
         self.weights_ = np.stack(weights)
         self.wins_ = np.stack(wins)
         keep = self.wins_ >= self.min_wins if self.prune_dormant else np.ones_like(self.wins_, dtype=bool)
+        for label, k, w in zip(self.classes_, keep, self.wins_):
+            if not k.any():
+                raise InputError(f"min_wins = {self.min_wins}: would prune every node of room {label!r} "
+                                 f"(its busiest node wins {w.max()} training points); lower min_wins")
         self.nodes_ = [w[k] for w, k in zip(self.weights_, keep)]
         self.shifts_, self.rotations_ = shifts, rotations
         self.table_ = None
@@ -294,7 +304,8 @@ class KohonenClassifier(CloudMethod):
         """The room whose map fits each set best (lowest score; the first room on ties)."""
         fit = X if isinstance(X, KohonenFit) else self._recall(X)
         if fit.scores.shape[1:] != (len(self.classes_),):
-            raise InputError(f"X scores {fit.scores.shape[1:]} rooms; this estimator knows {len(self.classes_)}")
+            raise InputError(f"X holds scores for {fit.scores.shape[1]} rooms, this estimator knows {len(self.classes_)}; "
+                             "prepare X with this fitted estimator")
         return self.classes_[np.argmin(fit.scores, axis=1)]
 
     def synapses(self) -> Synapses:

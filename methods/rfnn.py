@@ -15,9 +15,10 @@ from typing import Any, Iterator, Sequence
 import numpy as np
 import torch
 from sklearn.utils import check_random_state
+from sklearn.utils.validation import check_is_fitted
 
 from datasets.errors import InputError
-from methods.adaptive_lr import DeltaBarDelta
+from methods.adaptive_lr import DeltaBarDelta, check_settings
 from methods.base import ImageMethod, Synapses
 from methods.rfnn_network import ACTIVATIONS, RFNN, Region, output_loss
 
@@ -71,7 +72,9 @@ class RFNNClassifier(ImageMethod):
         Stop after this many epochs without a new lowest training loss.
     warm_start : bool
         If fitted already, ``fit`` continues training from the current weights, rates and
-        architecture (for instance after :meth:`add_feature` or :meth:`prune_feature`).
+        architecture (for instance after :meth:`add_feature` or :meth:`prune_feature`) for up
+        to ``max_epochs`` more epochs; changed architecture and optimizer parameters are then
+        ignored (stop conditions and ``targets`` apply).
     random_state : int, RandomState or None
         Seeds the initial weights (and features added later); training is deterministic.
 
@@ -88,6 +91,32 @@ class RFNNClassifier(ImageMethod):
         Mean squared output error at the start of each epoch.
     stop_reason_ : str
         "max_epochs", "target_error", "target_accuracy" or "patience".
+
+    Notes
+    -----
+    Defaults and why:
+
+    * ``features=3``: the paper's best net (§5). ``coupled=False``: the paper does not say
+      which it used; coupled nets see only how strongly each feature matched overall (1-4
+      numbers for 10 rooms) and learn poorly here: with these defaults they stay on the
+      initial plateau for 300 epochs (about 19 % on the default data), and even 2000 epochs
+      of Rprop reach only about 55 %.
+    * ``targets=(0.1, 0.9)``: with 0/1 targets the output error never changes sign, so the
+      greedy rates of the output weights only grow and 60-75 % of the outputs saturate.
+    * The error is averaged over training sets (not summed), so that the paper's initial rate
+      0.003 does not depend on how many sets there are; summed over 160 sets, the 4-feature
+      net saturates every output.
+    * ``kappa=0.01, phi=0.5, theta=0.7``: chosen on the training error only (default
+      dataset, seed 0, 1 and 4 features, epochs to a mean squared error of 0.002): with
+      kappa = 0.01 every phi in {0.1, 0.5, 0.9} and theta in {0.5, 0.7, 0.9} converges in
+      about 200-300 epochs; kappa = 0.03-0.1 is faster but fails for some (phi, theta);
+      kappa >= 0.3 saturates the 4-feature net for every pair; kappa <= 0.003 crawls.
+    * ``max_epochs=300``: test accuracy stops improving after about 200-300 epochs, and 300
+      epochs on the paper's 160 sets take 1-2 s on one core.
+
+    Training runs torch on one thread (restoring the caller's setting afterwards): the tensors
+    are small, and a second thread on cores shared with other workers made epochs 5-10 times
+    slower.
     """
 
     def __init__(
@@ -139,43 +168,56 @@ class RFNNClassifier(ImageMethod):
     def invalid_reason(cls, params: dict[str, Any]) -> str | None:
         """Why these params cannot build a network (checked on the paper's 29 x 29 image), or None."""
         try:
-            cls(**params)._architecture((29, 29))
+            method = cls(**params)
+            method._architecture((29, 29))
+            method._check_training_params()
         except (InputError, TypeError) as exc:
             return str(exc)
         return None
 
-    def _architecture(self, image_shape: tuple[int, int]) -> tuple[list[Region], list[int], tuple[int, int], tuple[int, int]]:
+    def _architecture(
+        self, image_shape: tuple[int, int]
+    ) -> tuple[list[Region], list[int], tuple[int, int], tuple[int, int]]:
         """Regions, features per region, patch and stride from the params; InputError if invalid."""
         patch = _pair(self.patch, "patch", minimum=1)
         overlap = _pair(self.overlap, "overlap", minimum=0)
         if overlap[0] >= patch[0] or overlap[1] >= patch[1]:
-            raise InputError(f"overlap = {self.overlap!r}: must be smaller than patch = {self.patch!r} (the patch moves patch - overlap pixels)")
+            raise InputError(f"overlap = {self.overlap!r}: must be smaller than patch = {self.patch!r} "
+                             "(the patch moves patch - overlap pixels)")
         stride = (patch[0] - overlap[0], patch[1] - overlap[1])
         raw = ((0, 0, *image_shape),) if self.regions is None else self.regions
         if not isinstance(raw, (tuple, list)) or not raw:
             raise InputError(f"regions = {self.regions!r}: must be None or a tuple of (row0, col0, n_rows, n_cols)")
-        regions = []
-        for i, r in enumerate(raw):
-            if not isinstance(r, (tuple, list)) or len(r) != 4 or not all(_is_int(v) for v in r):
-                raise InputError(f"regions[{i}] = {r!r}: must be four integers (row0, col0, n_rows, n_cols)")
-            region = Region(*(int(v) for v in r))
-            if region.row0 < 0 or region.col0 < 0 or region.row0 + region.n_rows > image_shape[0] or region.col0 + region.n_cols > image_shape[1]:
-                raise InputError(f"regions[{i}] = {r!r}: must lie inside the {image_shape[0]} x {image_shape[1]} image")
-            if region.n_rows < patch[0] or region.n_cols < patch[1]:
-                raise InputError(f"regions[{i}] = {r!r}: smaller than patch = {self.patch!r}; enlarge the region or shrink the patch")
-            regions.append(region)
+        regions = [_region(r, i, image_shape, patch) for i, r in enumerate(raw)]
         features = [self.features] * len(regions) if _is_int(self.features) else self.features
-        if not isinstance(features, (tuple, list)) or len(features) != len(regions) or not all(_is_int(n) and n >= 1 for n in features):
-            raise InputError(f"features = {self.features!r}: must be an integer >= 1 or one per region ({len(regions)})")
-        for name, value, choices in (("activation", self.activation, tuple(ACTIVATIONS)), ("loss", self.loss, LOSSES),
-                                     ("optimizer", self.optimizer, OPTIMIZERS)):
+        if (not isinstance(features, (tuple, list)) or len(features) != len(regions)
+                or not all(_is_int(n) and n >= 1 for n in features)):
+            raise InputError(f"features = {self.features!r}: must be an integer >= 1 "
+                             f"or one per region ({len(regions)})")
+        if self.activation not in ACTIVATIONS:
+            raise InputError(f"activation = {self.activation!r}: choose one of {', '.join(ACTIVATIONS)}")
+        return regions, [int(n) for n in features], patch, stride
+
+    def _check_training_params(self) -> None:
+        """Raise InputError naming the first invalid training parameter."""
+        for name, value, choices in (("loss", self.loss, LOSSES), ("optimizer", self.optimizer, OPTIMIZERS)):
             if value not in choices:
                 raise InputError(f"{name} = {value!r}: choose one of {', '.join(choices)}")
+        if not _is_number(self.learning_rate) or self.learning_rate <= 0:
+            raise InputError(f"learning_rate = {self.learning_rate!r}: must be a number > 0 (paper: 0.002-0.004)")
+        targets = self.targets
+        if (not isinstance(targets, (tuple, list)) or len(targets) != 2 or not all(_is_number(t) for t in targets)
+                or not 0 <= targets[0] < targets[1] <= 1):
+            raise InputError(f"targets = {targets!r}: must be (low, high) with 0 <= low < high <= 1, e.g. (0.1, 0.9)")
+        if self.optimizer == "delta_bar_delta":
+            check_settings(self.learning_rate, self.kappa, self.phi, self.theta)
         if not _is_int(self.max_epochs) or self.max_epochs < 0:
             raise InputError(f"max_epochs = {self.max_epochs!r}: must be an integer >= 0")
+        for name, value in (("target_error", self.target_error), ("target_accuracy", self.target_accuracy)):
+            if value is not None and (not _is_number(value) or not 0 <= value <= 1):
+                raise InputError(f"{name} = {value!r}: must be None or a number in [0, 1]")
         if self.patience is not None and (not _is_int(self.patience) or self.patience < 1):
             raise InputError(f"patience = {self.patience!r}: must be None or an integer >= 1")
-        return regions, [int(n) for n in features], patch, stride
 
     # ------------------------------------------------------------------ fit
     def fit(self, X: np.ndarray, y: np.ndarray) -> "RFNNClassifier":
@@ -187,13 +229,15 @@ class RFNNClassifier(ImageMethod):
         y = np.asarray(y)
         if y.shape != (len(x),):
             raise InputError(f"y of shape {y.shape}: must hold one label per image ({len(x)})")
+        self._check_training_params()
         if self.warm_start and hasattr(self, "network_"):
             if tuple(x.shape[1:]) != self.image_shape_:
-                raise InputError(f"X images of shape {tuple(x.shape[1:])}: the network was fitted on {self.image_shape_}")
+                raise InputError(f"X images of shape {tuple(x.shape[1:])}: "
+                                 f"the network was fitted on {self.image_shape_}")
             missing = np.setdiff1d(np.unique(y), self.classes_)
             if len(missing):
-                raise InputError(f"y has labels {missing.tolist()} the warm-started network does not know; refit without warm_start")
-            self._architecture(self.image_shape_)
+                raise InputError(f"y has labels {missing.tolist()} the warm-started network does not know; "
+                                 "refit without warm_start")
         else:
             self._initialize(tuple(x.shape[1:]), np.unique(y))
         index = np.searchsorted(self.classes_, y)
@@ -210,12 +254,14 @@ class RFNNClassifier(ImageMethod):
             raise InputError(f"y has {len(classes)} class; the RFNN needs at least 2 rooms")
         self.classes_ = classes
         self.image_shape_ = image_shape
-        self.generator_ = torch.Generator().manual_seed(int(check_random_state(self.random_state).randint(2**31 - 1)))
+        seed = int(check_random_state(self.random_state).randint(2**31 - 1))
+        self.generator_ = torch.Generator().manual_seed(seed)
         self.network_ = RFNN(regions, features, patch, stride, len(classes), bool(self.coupled), self.activation,
                              float(self.init_scale), self.generator_)
         params = list(self.network_.parameters())
         if self.optimizer == "delta_bar_delta":  # §4.2: greedy per-synapse adaptive learning rates
-            self.optimizer_ = DeltaBarDelta(params, lr=self.learning_rate, kappa=self.kappa, phi=self.phi, theta=self.theta)
+            self.optimizer_ = DeltaBarDelta(params, lr=self.learning_rate, kappa=self.kappa, phi=self.phi,
+                                            theta=self.theta)
         elif self.optimizer == "rprop":
             self.optimizer_ = torch.optim.Rprop(params, lr=self.learning_rate)
         else:
@@ -277,7 +323,8 @@ class RFNNClassifier(ImageMethod):
         n = self.network_.features[region]
         drop = {feature} if _is_int(feature) else set(feature)
         if not drop or not all(_is_int(f) and 0 <= f < n for f in drop) or len(drop) >= n:
-            raise InputError(f"feature = {feature!r}: must name features 0..{n - 1} of region {region}, leaving at least one")
+            raise InputError(f"feature = {feature!r}: must name features 0..{n - 1} of region {region}, "
+                             "leaving at least one")
         self.network_.resize_region(region, [f for f in range(n) if f not in drop], 0, self.generator_, self.optimizer_)
         return self
 
@@ -295,6 +342,7 @@ class RFNNClassifier(ImageMethod):
     # ------------------------------------------------------------------ recall (§4.2)
     def decision_function(self, X: np.ndarray) -> np.ndarray:
         """Sigmoid output of every output neuron, of shape (n_sets, n_classes)."""
+        check_is_fitted(self, "network_")
         x = _images(X)
         if tuple(x.shape[1:]) != self.image_shape_:
             raise InputError(f"X images of shape {tuple(x.shape[1:])}: the network was fitted on {self.image_shape_}")
@@ -308,7 +356,8 @@ class RFNNClassifier(ImageMethod):
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Recall (§4.2): the room of the output neuron with the highest output."""
-        return self.classes_[np.argmax(self.decision_function(X), axis=1)]
+        winner = np.argmax(self.decision_function(X), axis=1)
+        return self.classes_[winner]
 
     def synapses(self) -> Synapses:
         """Input-to-hidden and FEM-to-output connections (biases excluded) and free parameters.
@@ -316,6 +365,7 @@ class RFNNClassifier(ImageMethod):
         The paper's largest net (one 29 x 29 region, 4 features, 5 x 5 patch, overlap 4, 10
         rooms) has 100 + 25,000 = 25,100 connections (§5.2), coupled or not.
         """
+        check_is_fitted(self, "network_")
         layers = self.network_.synapse_counts()
         return Synapses(
             connections=sum(layer["connections"] for layer in layers.values()),
@@ -341,6 +391,23 @@ def _one_torch_thread() -> Iterator[None]:
 
 def _is_int(value: Any) -> bool:
     return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+
+
+def _region(r: Any, i: int, image_shape: tuple[int, int], patch: tuple[int, int]) -> Region:
+    """Validate the i-th (row0, col0, n_rows, n_cols) rectangle of ``regions``."""
+    if not isinstance(r, (tuple, list)) or len(r) != 4 or not all(_is_int(v) for v in r):
+        raise InputError(f"regions[{i}] = {r!r}: must be four integers (row0, col0, n_rows, n_cols)")
+    region = Region(*(int(v) for v in r))
+    if (region.row0 < 0 or region.col0 < 0 or region.row0 + region.n_rows > image_shape[0]
+            or region.col0 + region.n_cols > image_shape[1]):
+        raise InputError(f"regions[{i}] = {r!r}: must lie inside the {image_shape[0]} x {image_shape[1]} image")
+    if region.n_rows < patch[0] or region.n_cols < patch[1]:
+        raise InputError(f"regions[{i}] = {r!r}: smaller than patch {patch}; enlarge the region or shrink the patch")
+    return region
 
 
 def _pair(value: Any, name: str, minimum: int) -> tuple[int, int]:

@@ -21,10 +21,10 @@ positions. The output units' non-linearity (a sigmoid) is left to the loss and t
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
-import numpy as np
 import torch
 from torch import nn
 from torch.nn import functional as F
@@ -40,7 +40,7 @@ class Region:
     Attributes
     ----------
     row0, col0 : int
-        Top-left pixel (row 0 of the paper's characters is the south edge).
+        First row and column (row 0 of the paper's characters is the south edge).
     n_rows, n_cols : int
         Size in pixels.
     """
@@ -135,13 +135,15 @@ class RFNN(nn.Module):
         """Inputs of an output neuron: FEM elements (uncoupled) or FEM means (coupled)."""
         if self.coupled:
             return sum(features)
-        return sum(n * int(np.prod(self.fem_shape(region))) for region, n in zip(self.regions, features))
+        return sum(n * math.prod(self.fem_shape(region)) for region, n in zip(self.regions, features))
 
     def _fwm_range(self) -> float:
         return self.init_scale / (self.patch[0] * self.patch[1]) ** 0.5
 
     @staticmethod
-    def _uniform(shape: tuple[int, ...], half_range: float, generator: torch.Generator, dtype: torch.dtype) -> torch.Tensor:
+    def _uniform(
+        shape: tuple[int, ...], half_range: float, generator: torch.Generator, dtype: torch.dtype
+    ) -> torch.Tensor:
         return (torch.rand(shape, generator=generator, dtype=dtype) * 2.0 - 1.0) * half_range
 
     @property
@@ -190,10 +192,11 @@ class RFNN(nn.Module):
         them. Every kept weight, and its optimizer state, is kept exactly.
         """
         keep_idx = torch.as_tensor(list(keep), dtype=torch.long)
+        dtype = self.out_bias.dtype
         rows = {
-            "fwm": self._uniform((n_new, *self.patch), self._fwm_range(), generator, self.out_bias.dtype),
-            "hidden_bias": torch.zeros(n_new, dtype=self.out_bias.dtype),
-            "out_weight": torch.zeros((n_new, *self._out_shape(self.regions[region], 1)[1:]), dtype=self.out_bias.dtype),
+            "fwm": self._uniform((n_new, *self.patch), self._fwm_range(), generator, dtype),
+            "hidden_bias": torch.zeros(n_new, dtype=dtype),
+            "out_weight": torch.zeros(self._out_shape(self.regions[region], n_new), dtype=dtype),
         }
         for name, new_rows in rows.items():
             plist: nn.ParameterList = getattr(self, name)

@@ -14,23 +14,29 @@ def _step(opt: DeltaBarDelta, p: torch.Tensor, grad: list[float]) -> None:
     opt.step()
 
 
-def test_two_steps_by_hand():
+def test_three_steps_by_hand():
     """Increase where signs agree, decrease where they disagree, a rate grown past 1."""
     p = torch.nn.Parameter(torch.tensor([1.0, -1.0, 2.0, 3.0], dtype=torch.float64))
-    opt = DeltaBarDelta([p], lr=0.5, kappa=0.75, phi=0.5, theta=0.5)
+    opt = DeltaBarDelta([p], lr=0.5, kappa=0.75, phi=0.5, theta=0.75)
 
     # step 1: no averaged gradient yet (bar = 0), so every rate stays 0.5
     _step(opt, p, [1.0, 2.0, -1.0, 0.0])
     assert opt.state[p]["lr"].tolist() == [0.5, 0.5, 0.5, 0.5]
-    assert p.tolist() == [0.5, -2.0, 2.5, 3.0]            # w - 0.5 * g
-    assert opt.state[p]["bar"].tolist() == [0.5, 1.0, -0.5, 0.0]  # 0.5 * g + 0.5 * 0
+    assert p.tolist() == [0.5, -2.0, 2.5, 3.0]  # w - 0.5 * g
+    assert opt.state[p]["bar"].tolist() == [0.25, 0.5, -0.25, 0.0]  # 0.25 * g + 0.75 * 0
 
-    # step 2: bar * g = [1, -1, 2, 0] -> +kappa, *(1 - phi), +kappa, unchanged
+    # step 2: bar * g = [0.5, -0.5, 1, 0] -> +kappa, *(1 - phi), +kappa, unchanged
     _step(opt, p, [2.0, -1.0, -4.0, 5.0])
     assert opt.state[p]["lr"].tolist() == [1.25, 0.25, 1.25, 0.5]
     assert p.tolist() == [0.5 - 1.25 * 2.0, -2.0 + 0.25 * 1.0, 2.5 + 1.25 * 4.0, 3.0 - 0.5 * 5.0]
-    assert opt.state[p]["bar"].tolist() == [1.25, 0.0, -2.25, 2.5]
+    assert opt.state[p]["bar"].tolist() == [0.6875, 0.125, -1.1875, 1.25]
     assert opt.state[p]["lr"].max() > 1.0  # "greedy": nothing caps a rate at 1
+
+    # step 3: the sign is compared with the *averaged* gradient: synapse 1's last gradient was -1,
+    # but its average is +0.125, so g = +1 agrees and its rate grows
+    _step(opt, p, [1.0, 1.0, 1.0, -1.0])
+    assert opt.state[p]["lr"].tolist() == [2.0, 1.0, 0.625, 0.25]
+    assert p.tolist() == [-4.0, -2.75, 6.875, 0.75]
 
 
 def test_parameters_without_gradient_are_left_alone():

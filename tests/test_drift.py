@@ -12,6 +12,7 @@ from datasets.dataset import Dataset, Run
 from datasets.errors import InputError
 from methods.base import load_method
 from methods.drift import DriftMatchClassifier
+from methods.drift_fields import build_field, chain_search
 from methods.drift_legs import apply_transforms, chain_transforms, split_legs, thin_legs
 
 
@@ -39,20 +40,24 @@ def synthetic_run(seed: int = 0, n_legs: int = 6, fires: int = 4, ring: int = 8)
     return run, ranges
 
 
-def remap(poses: np.ndarray, ranges: np.ndarray, turn_errors: np.ndarray) -> np.ndarray:
-    """Independent oracle: re-integrate the odometry with extra heading per turn, then re-map the ranges."""
+def remap_poses(poses: np.ndarray, turn_errors: np.ndarray) -> np.ndarray:
+    """Independent oracle: re-integrate the odometry with extra heading ``turn_errors[l]`` from turn l on."""
     legs = np.concatenate([[0], np.cumsum(np.abs(np.diff(poses[:, 2])) > 1e-9)])
     steps = np.diff(poses[:, :2], axis=0)
     lengths = np.hypot(steps[:, 0], steps[:, 1])
-    extra = np.cumsum(turn_errors)[legs]
-    heading = poses[:, 2] + extra
+    heading = poses[:, 2] + np.cumsum(turn_errors)[legs]
     xy = [poses[0, :2] + 0.0]
     for k in range(len(steps)):
         xy.append(xy[-1] + lengths[k] * np.array([np.cos(heading[k + 1]), np.sin(heading[k + 1])]))
-    xy = np.array(xy)
+    return np.column_stack([np.array(xy), heading])
+
+
+def remap(poses: np.ndarray, ranges: np.ndarray, turn_errors: np.ndarray) -> np.ndarray:
+    """Independent oracle: the ranges re-mapped from the re-integrated poses, shape (n_firings * ring, 2)."""
+    new = remap_poses(poses, turn_errors)
     ring = ranges.shape[1]
-    bearing = heading[:, None] + 2 * np.pi * np.arange(ring) / ring
-    return (xy[:, None, :] + ranges[..., None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=-1)).reshape(-1, 2)
+    bearing = new[:, 2:3] + 2 * np.pi * np.arange(ring) / ring
+    return (new[:, None, :2] + ranges[..., None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=-1)).reshape(-1, 2)
 
 
 # ---------------------------------------------------------------------- legs and re-mapping
@@ -70,6 +75,24 @@ def test_chain_matches_remapping_with_corrected_headings():
     errors = np.radians([0.0, 7.0, -12.0, 3.0, 18.0, -5.0, 9.0])
     moved = apply_transforms(legs, chain_transforms(legs.pivots, errors, np.zeros(3)))
     assert np.allclose(moved, remap(run.poses_dr, ranges, errors), atol=1e-9)
+
+
+def test_chain_search_undoes_known_turn_errors():
+    """Map the error-free run, corrupt its turns, and let the chain find the corrections back.
+
+    With a window of one leg each turn is judged by its own leg; longer windows look ahead at
+    legs whose own turns are not corrected yet, which biases the earlier corrections.
+    """
+    run, ranges = synthetic_run(seed=5, n_legs=5, fires=6, ring=24)
+    truth = run.points
+    errors = np.radians([0.0, 6.0, -9.0, 4.0, 12.0, -7.0])
+    drifted = Run(points=remap(run.poses_dr, ranges, errors), poses_dr=remap_poses(run.poses_dr, errors), point_pose=run.point_pose)
+    field = build_field(truth, 0.05, 0.1, 0.2, 1.0)
+    legs = split_legs(drifted)
+    deltas = np.radians(np.arange(-15.0, 15.5, 0.5))
+    transforms = chain_search(legs.points[:, 0].copy(), legs.points[:, 1].copy(), legs.starts, legs.pivots, np.zeros(3), deltas, 0.0, 1, field.values, field.x0, field.y0, 1.0 / field.cell)
+    assert np.degrees(np.abs(transforms[:, 0] + np.cumsum(errors))).max() <= 1.0
+    assert np.abs(apply_transforms(legs, transforms) - split_legs(run).points).max() < 0.2
 
 
 def test_thin_legs_keeps_every_leg_and_order():
@@ -103,21 +126,33 @@ def test_localises_at_the_papers_largest_test_corruption(fitted, small_dataset):
     assert accuracy >= 0.85
 
 
-@pytest.mark.parametrize("angle_deg, offset", [(20.0, (0.0, 0.0)), (0.0, (3.7, -2.2)), (-15.0, (-5.1, 8.3))])
-def test_rotated_or_translated_runs_are_classified_the_same(fitted, small_dataset, angle_deg, offset):
-    """Within the default rotation search (+-45 deg, which also has to absorb the runs' own drift)."""
+@pytest.mark.parametrize("offset", [(0.013, 0.0), (3.7, -2.2), (-5.1, 8.3)])
+def test_translated_runs_get_the_same_scores(fitted, small_dataset, offset):
+    """The global search bins each run about its centroid, so any translation is exactly undone."""
     runs = small_dataset.runs("test")[::3]
-    moved = [_moved(r, np.radians(angle_deg), np.array(offset)) for r in runs]
-    assert np.array_equal(fitted.predict(fitted.prepare(moved)), fitted.predict(fitted.prepare(runs)))
+    moved = [_moved(r, 0.0, np.array(offset)) for r in runs]
+    assert np.allclose(fitted.decision_function(fitted.prepare(moved)), fitted.decision_function(fitted.prepare(runs)), atol=1e-9)
 
 
-def test_full_rotation_range_makes_any_heading_equal(small_dataset):
+@pytest.mark.parametrize("angle_deg", [20.0, -12.5])
+def test_rotated_runs_are_classified_the_same_within_the_default_search(fitted, small_dataset, angle_deg):
+    """+-45 deg must absorb the rotation and the run's own drift; the searched angles differ at the edges."""
+    runs = small_dataset.runs("test")
+    moved = [_moved(r, np.radians(angle_deg), np.array([1.5, -0.5])) for r in runs]
+    same = fitted.predict(fitted.prepare(moved)) == fitted.predict(fitted.prepare(runs))
+    assert np.mean(same) >= 0.9
+
+
+def test_full_rotation_search_is_exactly_rotation_invariant(small_dataset):
+    """With +-180 deg, a rotation by a multiple of the step maps the searched angles onto themselves."""
     train = small_dataset.indices("train")[::2]
     m = DriftMatchClassifier(rotation_range_deg=180.0)
     m.fit(m.prepare([small_dataset.run(int(i)) for i in train]), small_dataset.labels[train])
     runs = small_dataset.runs("test")[::4]
     moved = [_moved(r, np.radians(135.0), np.array([1.0, 2.0])) for r in runs]
-    assert np.array_equal(m.predict(m.prepare(moved)), m.predict(m.prepare(runs)))
+    scores, moved_scores = m.decision_function(m.prepare(runs)), m.decision_function(m.prepare(moved))
+    assert np.array_equal(np.argmax(moved_scores, axis=1), np.argmax(scores, axis=1))
+    assert np.allclose(moved_scores, scores, atol=1e-6)
 
 
 def test_never_touches_true_poses(small_dataset):

@@ -156,4 +156,6 @@ def test_bad_inputs_are_refused():
         KohonenClassifier().fit([clouds[0], np.zeros((3, 3))], y)
     with pytest.raises(InputError, match="not fitted"):
         KohonenClassifier().predict(clouds)
+    with pytest.raises(InputError, match="min_wins = 100000: would prune every node"):
+        KohonenClassifier(map_shape=(3, 3), iterations=50, min_wins=100_000).fit(clouds, y)
     assert KohonenClassifier.invalid_reason({}) is None

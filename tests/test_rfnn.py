@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 from sklearn.base import clone
+from sklearn.exceptions import NotFittedError
 from sklearn.model_selection import GridSearchCV, StratifiedKFold, cross_val_score
 
 from datasets.errors import InputError
@@ -55,7 +56,8 @@ def test_synapse_counts_of_several_regions_match_the_parameter_tensors():
 
 # ---------------------------------------------------------------------- grow / prune (§3)
 def _weights(clf):
-    return {name: [p.detach().clone() for p in getattr(clf.network_, name)] for name in ("fwm", "hidden_bias", "out_weight")}
+    names = ("fwm", "hidden_bias", "out_weight")
+    return {name: [p.detach().clone() for p in getattr(clf.network_, name)] for name in names}
 
 
 def test_add_feature_keeps_weights_and_outputs_and_training_continues(small):
@@ -159,8 +161,9 @@ def test_outputs_probabilities_and_any_image_size():
 
 
 @pytest.mark.parametrize("options", [dict(optimizer="rprop"), dict(optimizer="adam", learning_rate=0.01),
-                                     dict(loss="cross_entropy"), dict(activation="relu"), dict(coupled=True)])
-def test_modern_options_train(small, options):
+                                     dict(loss="cross_entropy"), dict(activation="relu"),
+                                     dict(coupled=True, optimizer="rprop")])
+def test_options_train(small, options):
     X, y = small
     clf = RFNNClassifier(features=2, max_epochs=100, **options).fit(X, y)
     assert clf.loss_curve_[-1] < 0.5 * clf.loss_curve_[0]
@@ -184,6 +187,8 @@ def test_stop_conditions(small):
     (dict(features=(1, 2)), "features"), (dict(regions=((0, 0, 30, 29),)), "inside"),
     (dict(regions=((0, 0, 4, 29),)), "smaller than patch"), (dict(optimizer="sgd"), "optimizer"),
     (dict(loss="hinge"), "loss"), (dict(activation="tanh"), "activation"), (dict(max_epochs=-1), "max_epochs"),
+    (dict(targets=(0.9, 0.1)), "targets"), (dict(learning_rate=0), "learning_rate"), (dict(patience=0), "patience"),
+    (dict(target_accuracy=2.0), "target_accuracy"), (dict(phi=1.0), "phi"),
 ])
 def test_bad_params_are_refused(params, match):
     X, y = synthetic_characters(1, n_classes=2)
@@ -193,6 +198,8 @@ def test_bad_params_are_refused(params, match):
 
 
 def test_bad_inputs_are_refused():
+    with pytest.raises(NotFittedError):
+        RFNNClassifier().predict(np.zeros((1, 29, 29)))
     with pytest.raises(InputError, match="n_sets, H, W"):
         RFNNClassifier().fit(np.zeros((4, 29 * 29)), np.arange(4))
     with pytest.raises(InputError, match="at least 2"):

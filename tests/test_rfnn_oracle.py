@@ -80,11 +80,13 @@ def oracle(x, target, regions, fwm, hbias, out_w, out_b, patch, stride, coupled,
 
 CASES = {
     # two overlapping regions, rectangular patch moving 2 rows / 1 column, different feature counts
-    "two-overlapping-regions": dict(regions=(Region(0, 0, 7, 8), Region(3, 3, 6, 7)), features=(2, 1), patch=(3, 2), stride=(2, 1)),
+    "two-overlapping-regions": dict(regions=(Region(0, 0, 7, 8), Region(3, 3, 6, 7)), features=(2, 1),
+                                    patch=(3, 2), stride=(2, 1)),
     # one region over the whole image, patch moving 1 pixel (maximum overlap, as in the paper)
     "one-region-max-overlap": dict(regions=(Region(0, 0, 9, 10),), features=(3,), patch=(4, 4), stride=(1, 1)),
     # non-overlapping patches (overlap 0) in a region whose size is not a multiple of the patch
-    "no-overlap-partial-positions": dict(regions=(Region(1, 0, 8, 10), Region(0, 2, 5, 5)), features=(1, 2), patch=(3, 3), stride=(3, 3)),
+    "no-overlap-partial-positions": dict(regions=(Region(1, 0, 8, 10), Region(0, 2, 5, 5)), features=(1, 2),
+                                         patch=(3, 3), stride=(3, 3)),
 }
 
 

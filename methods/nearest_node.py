@@ -1,0 +1,142 @@
+"""Exact nearest-node distances, compiled: every node, or only the few a cell index allows.
+
+Both kernels return, for each point, the distance to the nearest map node *bit for bit* as the
+numpy reference :func:`methods.fine_shift.nearest_node_score` computes it: the same IEEE-754
+operations in the same order (difference, square, sum of the two squares, minimum, square
+root; no fast-math, hence no fused multiply-add), each correctly rounded. :class:`CellIndex`
+only skips nodes that provably cannot be the nearest, which leaves the minimum unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numba
+import numpy as np
+
+#: Side of an index cell (metres): small cells keep the candidate lists short (2-3 nodes).
+CELL_M = 0.1
+
+#: Margin (metres) on the pruning test, far above float64 rounding of the distances involved.
+_MARGIN_M = 1e-9
+
+
+@numba.njit(cache=True)
+def all_node_distances(xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.ndarray, out: np.ndarray) -> None:
+    """``out[p]`` = distance from (xs[p], ys[p]) to the nearest of the nodes (nx, ny)."""
+    n = xs.shape[0]
+    for p in range(n):
+        out[p] = np.inf
+    for q in range(nx.shape[0]):  # nodes outer, points inner: the inner loop vectorises
+        for p in range(n):
+            dx = xs[p] - nx[q]
+            dy = ys[p] - ny[q]
+            d = dx * dx + dy * dy
+            if d < out[p]:
+                out[p] = d
+    for p in range(n):
+        out[p] = math.sqrt(out[p])
+
+
+@numba.njit(cache=True)
+def _cell_distances(xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.ndarray, x0: float, y0: float,
+                    cell: float, ncy: int, starts: np.ndarray, members: np.ndarray, out: np.ndarray) -> None:
+    """As :func:`all_node_distances`, comparing each point only with its cell's candidate nodes."""
+    n_cells = starts.shape[0] - 1
+    ncx = n_cells // ncy
+    for p in range(xs.shape[0]):
+        fx = (xs[p] - x0) / cell
+        fy = (ys[p] - y0) / cell
+        best = np.inf
+        if 0.0 <= fx < ncx and 0.0 <= fy < ncy:
+            c = int(fx) * ncy + int(fy)
+            for m in range(starts[c], starts[c + 1]):
+                q = members[m]
+                dx = xs[p] - nx[q]
+                dy = ys[p] - ny[q]
+                d = dx * dx + dy * dy
+                if d < best:
+                    best = d
+        else:  # off the index: every node
+            for q in range(nx.shape[0]):
+                dx = xs[p] - nx[q]
+                dy = ys[p] - ny[q]
+                d = dx * dx + dy * dy
+                if d < best:
+                    best = d
+        out[p] = math.sqrt(best)
+
+
+@dataclass(frozen=True)
+class CellIndex:
+    """Per room, the nodes that can be nearest to some point of each square cell of a grid.
+
+    For a cell of centre c and half-diagonal r, every point x of the cell has
+    D(x) <= D(c) + r (D: distance to the nearest node), while a node j has
+    |x - n_j| >= |c - n_j| - r. So a node with |c - n_j| > D(c) + 2 r cannot be the nearest
+    to any point of the cell and is left out (with a 1e-9 m margin for rounding): the minimum
+    over the cell's list is the minimum over all nodes.
+
+    Attributes
+    ----------
+    origin : ndarray of shape (2,)
+        Corner of cell (0, 0), metres.
+    cell_m : float
+        Cell side, metres.
+    shape : (int, int)
+        Cells along x and y; points off the grid are compared with every node.
+    starts : ndarray of shape (n_rooms, ncx * ncy + 1), int64
+        Room r's cell c lists ``members[starts[r, c]:starts[r, c + 1]]``.
+    members : ndarray of shape (n_entries,), int32
+        Node indices (into that room's node array).
+    """
+
+    origin: np.ndarray
+    cell_m: float
+    shape: tuple[int, int]
+    starts: np.ndarray
+    members: np.ndarray
+
+    @classmethod
+    def build(cls, nodes_per_room: Sequence[np.ndarray], origin: np.ndarray, size: tuple[float, float],
+              cell_m: float = CELL_M) -> "CellIndex":
+        """Index the box ``origin + [0, size[0]] x [0, size[1]]`` for each room's nodes."""
+        ncx, ncy = (max(1, int(math.ceil(s / cell_m))) for s in size)
+        ix, iy = np.meshgrid(np.arange(ncx), np.arange(ncy), indexing="ij")
+        centres = np.column_stack([origin[0] + (ix.ravel() + 0.5) * cell_m, origin[1] + (iy.ravel() + 0.5) * cell_m])
+        reach = 2 * (cell_m * math.sqrt(2) / 2) + _MARGIN_M
+        starts = np.empty((len(nodes_per_room), ncx * ncy + 1), dtype=np.int64)
+        members, offset = [], 0
+        for r, nodes in enumerate(nodes_per_room):
+            dist = np.hypot(centres[:, 0, None] - nodes[None, :, 0], centres[:, 1, None] - nodes[None, :, 1])
+            cell, node = np.nonzero(dist <= dist.min(axis=1, keepdims=True) + reach)  # row-major: cells ascending
+            starts[r, 0] = offset
+            starts[r, 1:] = offset + np.cumsum(np.bincount(cell, minlength=ncx * ncy))
+            members.append(node.astype(np.int32))
+            offset += len(node)
+        return cls(origin=np.asarray(origin, dtype=np.float64), cell_m=float(cell_m), shape=(ncx, ncy),
+                   starts=starts, members=np.concatenate(members))
+
+    def distances(self, room: int, xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.ndarray, out: np.ndarray) -> None:
+        """``out[p]`` = distance from (xs[p], ys[p]) to room ``room``'s nearest node (nx, ny)."""
+        _cell_distances(xs, ys, nx, ny, self.origin[0], self.origin[1], self.cell_m, self.shape[1],
+                        self.starts[room], self.members, out)
+
+    @property
+    def mean_candidates(self) -> float:
+        """Mean nodes listed per cell (all rooms)."""
+        return len(self.members) / (self.starts.shape[0] * (self.starts.shape[1] - 1))
+
+
+def compiled_score(points: np.ndarray, nodes: np.ndarray) -> float:
+    """:func:`methods.fine_shift.nearest_node_score`, bit for bit, from compiled per-point distances.
+
+    The distances are numpy's exactly (module docstring) and their mean is numpy's own
+    ``mean``, so the result is identical; it is several times faster for thousands of points.
+    """
+    dist = np.empty(len(points))
+    all_node_distances(np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1]),
+                       np.ascontiguousarray(nodes[:, 0]), np.ascontiguousarray(nodes[:, 1]), dist)
+    return float(dist.mean())
