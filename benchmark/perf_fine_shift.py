@@ -22,9 +22,10 @@ import numpy as np
 
 from datasets.generate import load_or_generate
 from datasets.spec import DatasetSpec
-from methods.fine_shift import brute_force_fine_shift, compiled_score, fine_shift_search
+from methods.fine_shift import brute_force_fine_shift, fine_shift_search
 from methods.fine_shift_table import DistanceTable
 from methods.kohonen import KohonenClassifier
+from methods.nearest_node import compiled_score
 
 #: Test sets the brute force is timed on (it needs several seconds per set).
 N_BRUTE = 6

@@ -40,8 +40,10 @@ class Synapses:
     Attributes
     ----------
     connections : int
-        Weights between neurons, biases excluded (the paper's "synapses"; shared weights
-        counted once per connection they make).
+        Weights between neurons, biases excluded, as each method's own literature counts
+        them: for the RFNN the paper's §5.2 count (a feature's shared patch weights once per
+        feature: 100 input-to-hidden + 25,000 FEM-to-output for 4 features); for LeCun-style
+        networks LeCun's count (every link, a shared weight once per use). ``layers`` says which.
     free_parameters : int
         Distinct trainable values, biases included.
     layers : dict

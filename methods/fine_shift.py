@@ -21,8 +21,8 @@ The fast search (:func:`fine_shift_search`) gives the same candidate and the sam
    which gives a lower and an upper bound on every candidate's exact score; candidates are
    scored in full, in increasing order of their lower bound, until the next lower bound exceeds
    the best score found. Every candidate that could beat or tie the best is therefore scored
-   exactly (:func:`compiled_score`, bit-identical to :func:`nearest_node_score`), so the argmin
-   and its tie-break are the brute force's.
+   exactly (per-point distances from :mod:`methods.nearest_node`, bit-identical to numpy's,
+   averaged by numpy), so the argmin and its tie-break are the brute force's.
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ import numba
 import numpy as np
 
 from methods.fine_shift_table import DistanceTable
+from methods.nearest_node import cell_distances
 
 
 # ---------------------------------------------------------------------- candidates
@@ -91,7 +92,7 @@ def nearest_node_score(points: np.ndarray, nodes: np.ndarray) -> float:
     """Mean over the points of the Euclidean distance to the nearest node (the exact score).
 
     One vectorised (n_points x n_nodes) numpy computation: the brute force's scorer.
-    :func:`compiled_score` computes the same value bit for bit.
+    :func:`methods.nearest_node.compiled_score` computes the same value bit for bit.
 
     Parameters
     ----------
@@ -126,28 +127,6 @@ def brute_force_fine_shift(
 
 # ---------------------------------------------------------------------- search
 @numba.njit(cache=True)
-def _nearest_distances(xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.ndarray, out: np.ndarray) -> None:
-    """``out[p]`` = distance from point p to the nearest node, bit for bit as :func:`nearest_node_score`.
-
-    The same IEEE-754 operations in the same order (difference, square, sum of the two squares,
-    minimum, square root; no fast-math, hence no fused multiply-add), each correctly rounded,
-    so every value equals numpy's.
-    """
-    n = xs.shape[0]
-    for p in range(n):
-        out[p] = np.inf
-    for q in range(nx.shape[0]):  # nodes outer, points inner: the inner loop vectorises
-        for p in range(n):
-            dx = xs[p] - nx[q]
-            dy = ys[p] - ny[q]
-            d = dx * dx + dy * dy
-            if d < out[p]:
-                out[p] = d
-    for p in range(n):
-        out[p] = math.sqrt(out[p])
-
-
-@numba.njit(cache=True)
 def _sum_error_bound(n_points: int, score: float | np.ndarray) -> float | np.ndarray:
     """Bound on |sequential mean - numpy's pairwise mean| of ``n_points`` non-negative values (elementwise).
 
@@ -159,12 +138,15 @@ def _sum_error_bound(n_points: int, score: float | np.ndarray) -> float | np.nda
 
 @numba.njit(cache=True)
 def _refine(px: np.ndarray, py: np.ndarray, rotation: np.ndarray, shifts: np.ndarray, lower: np.ndarray,
-            nx: np.ndarray, ny: np.ndarray, out: np.ndarray) -> int:
+            nx: np.ndarray, ny: np.ndarray, x0: float, y0: float, cell: float, ncy: int, starts: np.ndarray,
+            members: np.ndarray, out: np.ndarray) -> int:
     """Score candidates (sorted by lower bound) until a lower bound exceeds the best upper bound.
 
-    ``px[r], py[r]`` are the cloud's coordinates under rotation r. Writes candidate c's score,
-    summed in sequence (within :func:`_sum_error_bound` of the exact score), to ``out[c]`` and
-    returns how many candidates were scored.
+    ``px[r], py[r]`` are the cloud's coordinates under rotation r; the nodes (nx, ny) are
+    searched through the room's cell index (``x0`` ... ``members``, see
+    :class:`methods.nearest_node.CellIndex`). Writes candidate c's score, summed in sequence
+    (within :func:`_sum_error_bound` of the exact score), to ``out[c]`` and returns how many
+    candidates were scored.
     """
     n = px.shape[1]
     xs = np.empty(n)
@@ -178,7 +160,7 @@ def _refine(px: np.ndarray, py: np.ndarray, rotation: np.ndarray, shifts: np.nda
         for p in range(n):  # the same additions as `points + shift` in numpy
             xs[p] = px[r, p] + shifts[c, 0]
             ys[p] = py[r, p] + shifts[c, 1]
-        _nearest_distances(xs, ys, nx, ny, dist)
+        cell_distances(xs, ys, nx, ny, x0, y0, cell, ncy, starts, members, dist)
         total = 0.0
         for p in range(n):
             total += dist[p]
@@ -186,18 +168,6 @@ def _refine(px: np.ndarray, py: np.ndarray, rotation: np.ndarray, shifts: np.nda
         out[c] = s
         best_upper = min(best_upper, s + _sum_error_bound(n, s))
     return lower.shape[0]
-
-
-def compiled_score(points: np.ndarray, nodes: np.ndarray) -> float:
-    """:func:`nearest_node_score`, bit for bit, from the compiled per-point distances.
-
-    The distances are numpy's exactly (:func:`_nearest_distances`) and their mean is numpy's
-    own ``mean``, so the result is identical; it is several times faster for thousands of points.
-    """
-    dist = np.empty(len(points))
-    _nearest_distances(np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1]),
-                       np.ascontiguousarray(nodes[:, 0]), np.ascontiguousarray(nodes[:, 1]), dist)
-    return float(dist.mean())
 
 
 @dataclass(frozen=True)
@@ -234,8 +204,10 @@ def fine_shift_search(
     candidates with L above the smallest U cannot win. (2) The rest are scored, in increasing
     L, by a compiled loop (a sequential sum, within :func:`_sum_error_bound` of the exact
     score), stopping once the next L exceeds the best score found plus that bound. (3) Those
-    whose score could still tie or beat the best are scored exactly (:func:`compiled_score`);
-    the lowest score wins, ties going to the lowest candidate index.
+    whose score could still tie or beat the best are scored exactly (numpy's mean of the
+    compiled per-point distances, which equal numpy's); the lowest score wins, ties going to
+    the lowest candidate index. Steps 2 and 3 find each point's nearest node through the
+    table's :class:`~methods.nearest_node.CellIndex`.
 
     Parameters
     ----------
@@ -259,8 +231,9 @@ def fine_shift_search(
         lower[:, r * n_shifts : (r + 1) * n_shifts] = approx - bound
         upper[:, r * n_shifts : (r + 1) * n_shifts] = approx + bound
     all_shifts = np.tile(shifts, (len(turned), 1))
+    cells = table.cells
     scores = np.empty(n_rooms)
-    index = np.empty(n_rooms, dtype=np.int64)
+    best_index = np.empty(n_rooms, dtype=np.int64)
     n_scored = 0
     for room in range(n_rooms):
         lo = lower[room]
@@ -269,15 +242,19 @@ def fine_shift_search(
         approx_exact = np.empty(len(order))
         nodes = nodes_per_room[room]
         nx, ny = (np.ascontiguousarray(nodes[:, k]) for k in (0, 1))
-        done = _refine(px, py, order // n_shifts, all_shifts[order], lo[order], nx, ny, approx_exact)
+        index = (cells.origin[0], cells.origin[1], cells.cell_m, cells.shape[1], cells.starts[room], cells.members)
+        done = _refine(px, py, order // n_shifts, all_shifts[order], lo[order], nx, ny, *index, approx_exact)
         order, approx_exact = order[:done], approx_exact[:done]
         margin = _sum_error_bound(len(cloud), approx_exact)
         ceiling = (approx_exact + margin).min()
         best, best_k = np.inf, -1
+        dist = np.empty(len(cloud))
         for k in np.sort(order[approx_exact - margin <= ceiling]):
-            s = compiled_score(turned[k // n_shifts] + shifts[k % n_shifts], nodes)
+            moved = turned[k // n_shifts] + shifts[k % n_shifts]
+            cells.distances(room, np.ascontiguousarray(moved[:, 0]), np.ascontiguousarray(moved[:, 1]), nx, ny, dist)
+            s = float(dist.mean())  # numpy's own mean of numpy-identical distances: the exact score
             if s < best:  # ascending k: a tie keeps the lower index
                 best, best_k = s, int(k)
         n_scored += done
-        scores[room], index[room] = best, best_k
-    return FineShiftResult(scores=scores, index=index, n_scored=n_scored)
+        scores[room], best_index[room] = best, best_k
+    return FineShiftResult(scores=scores, index=best_index, n_scored=n_scored)

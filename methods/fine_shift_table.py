@@ -15,6 +15,8 @@ from typing import Sequence
 import numba
 import numpy as np
 
+from methods.nearest_node import CellIndex
+
 #: Largest lattice spacing (metres). Finer cells tighten the error bound (fewer candidates scored
 #: in full) at the cost of memory and build time; 2 cm (3 cells per 5 cm step) keeps both small.
 MAX_CELL_M = 0.02
@@ -87,6 +89,8 @@ class DistanceTable:
         Lattice cells per translation step.
     n_steps : int
         Translations run from ``-n_steps`` to ``n_steps`` steps per axis.
+    cells : methods.nearest_node.CellIndex
+        Over the same box: the exact nearest-node search used to score candidates in full.
     """
 
     values: np.ndarray
@@ -95,6 +99,7 @@ class DistanceTable:
     step: float
     sub: int
     n_steps: int
+    cells: CellIndex
 
     @classmethod
     def build(
@@ -140,7 +145,8 @@ class DistanceTable:
                 for sigma in range(sub):
                     _distance_grid(nx, ny, origin[0] + rho * h, origin[1] + sigma * h, shift_step_m, grid)
                     values[rho, sigma, :, :, r] = np.rint(grid / quantum)
-        return cls(values=values, quantum=quantum, origin=origin, step=shift_step_m, sub=sub, n_steps=n_steps)
+        cells = CellIndex.build(nodes_per_room, origin, (gx * shift_step_m, gy * shift_step_m))
+        return cls(values=values, quantum=quantum, origin=origin, step=shift_step_m, sub=sub, n_steps=n_steps, cells=cells)
 
     def anchors(self, points: np.ndarray) -> tuple[tuple[np.ndarray, ...], float]:
         """Snap points to anchor lattice points and bound the resulting score error.
@@ -198,5 +204,5 @@ class DistanceTable:
 
     @property
     def nbytes(self) -> int:
-        """Memory held by the tables."""
-        return int(self.values.nbytes)
+        """Memory held by the tables and the cell index."""
+        return int(self.values.nbytes + self.cells.starts.nbytes + self.cells.members.nbytes)

@@ -33,14 +33,9 @@ from sklearn.utils import check_random_state
 from datasets.dataset import Run
 from datasets.errors import InputError
 from methods.base import CloudMethod, Synapses
-from methods.fine_shift import (
-    candidate_rotations,
-    candidate_shifts,
-    compiled_score,
-    fine_shift_search,
-    shift_offsets,
-)
+from methods.fine_shift import candidate_rotations, candidate_shifts, fine_shift_search, shift_offsets
 from methods.fine_shift_table import DistanceTable
+from methods.nearest_node import compiled_score
 
 INITS = ("random", "pca")
 

@@ -41,9 +41,13 @@ def all_node_distances(xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.nd
 
 
 @numba.njit(cache=True)
-def _cell_distances(xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.ndarray, x0: float, y0: float,
+def cell_distances(xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.ndarray, x0: float, y0: float,
                     cell: float, ncy: int, starts: np.ndarray, members: np.ndarray, out: np.ndarray) -> None:
-    """As :func:`all_node_distances`, comparing each point only with its cell's candidate nodes."""
+    """As :func:`all_node_distances`, comparing each point only with its cell's candidate nodes.
+
+    ``x0, y0, cell, ncy, starts, members`` are one room's :class:`CellIndex` fields
+    (``starts`` that room's row); points off the grid are compared with every node.
+    """
     n_cells = starts.shape[0] - 1
     ncx = n_cells // ncy
     for p in range(xs.shape[0]):
@@ -67,6 +71,32 @@ def _cell_distances(xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.ndarr
                 if d < best:
                     best = d
         out[p] = math.sqrt(best)
+
+
+@numba.njit(cache=True)
+def _cell_lists(nx: np.ndarray, ny: np.ndarray, x0: float, y0: float, cell: float, ncx: int, ncy: int, reach: float,
+                counts: np.ndarray, members: np.ndarray) -> None:
+    """Nodes within D(c) + ``reach`` of each cell centre c: counted into ``counts`` if ``members``
+    is empty, else written into ``members``, cell after cell (row-major), in node order."""
+    fill = members.shape[0] > 0
+    dist = np.empty(nx.shape[0])
+    k = 0
+    for i in range(ncx):
+        cx = x0 + (i + 0.5) * cell
+        for j in range(ncy):
+            cy = y0 + (j + 0.5) * cell
+            nearest = np.inf
+            for q in range(nx.shape[0]):
+                dist[q] = math.sqrt((cx - nx[q]) ** 2 + (cy - ny[q]) ** 2)
+                nearest = min(nearest, dist[q])
+            n_listed = 0
+            for q in range(nx.shape[0]):
+                if dist[q] <= nearest + reach:
+                    if fill:
+                        members[k] = q
+                        k += 1
+                    n_listed += 1
+            counts[i * ncy + j] = n_listed
 
 
 @dataclass(frozen=True)
@@ -104,24 +134,25 @@ class CellIndex:
               cell_m: float = CELL_M) -> "CellIndex":
         """Index the box ``origin + [0, size[0]] x [0, size[1]]`` for each room's nodes."""
         ncx, ncy = (max(1, int(math.ceil(s / cell_m))) for s in size)
-        ix, iy = np.meshgrid(np.arange(ncx), np.arange(ncy), indexing="ij")
-        centres = np.column_stack([origin[0] + (ix.ravel() + 0.5) * cell_m, origin[1] + (iy.ravel() + 0.5) * cell_m])
         reach = 2 * (cell_m * math.sqrt(2) / 2) + _MARGIN_M
         starts = np.empty((len(nodes_per_room), ncx * ncy + 1), dtype=np.int64)
         members, offset = [], 0
         for r, nodes in enumerate(nodes_per_room):
-            dist = np.hypot(centres[:, 0, None] - nodes[None, :, 0], centres[:, 1, None] - nodes[None, :, 1])
-            cell, node = np.nonzero(dist <= dist.min(axis=1, keepdims=True) + reach)  # row-major: cells ascending
+            nx, ny = (np.ascontiguousarray(nodes[:, k], dtype=np.float64) for k in (0, 1))
+            counts = np.empty(ncx * ncy, dtype=np.int64)
+            _cell_lists(nx, ny, origin[0], origin[1], cell_m, ncx, ncy, reach, counts, np.empty(0, dtype=np.int32))
             starts[r, 0] = offset
-            starts[r, 1:] = offset + np.cumsum(np.bincount(cell, minlength=ncx * ncy))
-            members.append(node.astype(np.int32))
-            offset += len(node)
+            starts[r, 1:] = offset + np.cumsum(counts)
+            listed = np.empty(int(counts.sum()), dtype=np.int32)
+            _cell_lists(nx, ny, origin[0], origin[1], cell_m, ncx, ncy, reach, counts, listed)
+            members.append(listed)
+            offset += len(listed)
         return cls(origin=np.asarray(origin, dtype=np.float64), cell_m=float(cell_m), shape=(ncx, ncy),
                    starts=starts, members=np.concatenate(members))
 
     def distances(self, room: int, xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.ndarray, out: np.ndarray) -> None:
         """``out[p]`` = distance from (xs[p], ys[p]) to room ``room``'s nearest node (nx, ny)."""
-        _cell_distances(xs, ys, nx, ny, self.origin[0], self.origin[1], self.cell_m, self.shape[1],
+        cell_distances(xs, ys, nx, ny, self.origin[0], self.origin[1], self.cell_m, self.shape[1],
                         self.starts[room], self.members, out)
 
     @property

@@ -9,7 +9,6 @@ from methods.fine_shift import (
     brute_force_fine_shift,
     candidate_rotations,
     candidate_shifts,
-    compiled_score,
     fine_shift_search,
     nearest_node_score,
     rotate_about_centroid,
@@ -17,6 +16,7 @@ from methods.fine_shift import (
 )
 from methods.fine_shift_table import DistanceTable
 from methods.kohonen import KohonenClassifier
+from methods.nearest_node import CellIndex, all_node_distances, compiled_score
 
 
 def oracle(cloud, nodes, shifts, rotations):
@@ -60,6 +60,22 @@ def test_compiled_score_is_bit_identical_to_numpy():
     for n in (1, 5, 7, 9, 130, 1000, 2501):  # below, inside and beyond numpy's pairwise-sum blocks
         pts, nodes = rng.normal(size=(n, 2)) * 3, rng.normal(size=(40, 2)) * 3
         assert compiled_score(pts, nodes) == nearest_node_score(pts, nodes)
+
+
+def test_cell_index_finds_the_nearest_node_bit_for_bit():
+    rng = np.random.default_rng(5)
+    maps = random_maps(rng, n_rooms=2, n_nodes=30)
+    index = CellIndex.build(maps, np.array([-1.0, -1.0]), (8.0, 7.0))
+    assert 1 <= index.mean_candidates < 6  # short lists: the point of the index
+    pts = rng.uniform(-2, 9, size=(5000, 2))  # some off the grid, which fall back to every node
+    xs, ys = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
+    for room, nodes in enumerate(maps):
+        nx, ny = np.ascontiguousarray(nodes[:, 0]), np.ascontiguousarray(nodes[:, 1])
+        via_cells, via_all = np.empty(len(pts)), np.empty(len(pts))
+        index.distances(room, xs, ys, nx, ny, via_cells)
+        all_node_distances(xs, ys, nx, ny, via_all)
+        numpy = np.sqrt(((pts[:, None, :] - nodes[None]) ** 2).sum(-1).min(axis=1))
+        assert np.array_equal(via_cells, numpy) and np.array_equal(via_all, numpy)
 
 
 def test_table_bound_holds_for_every_candidate():
