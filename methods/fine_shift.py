@@ -182,8 +182,8 @@ class FineShiftResult:
     index : ndarray of shape (n_rooms,), int64
         Its candidate index ``rotation_index * n_shifts + shift_index``.
     n_scored : int
-        Candidates whose every point was compared with every node, all rooms together (the
-        brute force does ``n_rooms * n_candidates``).
+        Candidates scored in full (every point's exact nearest-node distance), all rooms
+        together; the brute force scores ``n_rooms * n_candidates``.
     """
 
     scores: np.ndarray
