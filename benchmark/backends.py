@@ -10,6 +10,7 @@ from contextlib import contextmanager
 from typing import Any, Callable, Iterator, Sequence
 
 from joblib import Parallel, delayed, parallel_config
+from joblib.externals.loky import get_reusable_executor
 
 from datasets.errors import InputError
 
@@ -65,3 +66,7 @@ def execute(fn: Callable[..., Any], tasks: Sequence[tuple], *, backend: str, job
     n_jobs = -1 if name == "dask" else jobs
     with parallel_config(backend=name, n_jobs=n_jobs):
         yield from Parallel(return_as="generator_unordered", batch_size=1)(delayed(fn)(*task) for task in tasks)
+    if name == "loky":
+        # all tasks are done: free the idle workers' memory (their memoized datasets) now
+        # rather than after loky's idle timeout, while the report is written
+        get_reusable_executor(reuse=True).shutdown(wait=True)
