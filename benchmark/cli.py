@@ -36,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, required=True, help="output directory (results.sqlite, results.csv, report)")
     run.add_argument("--jobs", type=int, help="parallel local workers (overrides [execution].jobs)")
     run.add_argument("--scheduler", help="tcp://host:port of a Dask scheduler (overrides [execution])")
-    run.add_argument("--force", action="store_true", help="accept a changed config in an existing OUT")
+    run.add_argument("--force", action="store_true", help="accept a changed config in an existing OUT; its old rows are kept beside the new ones")
     run.add_argument("--quiet", action="store_true", help="log lines instead of a progress bar")
     run.add_argument("--no-report", action="store_true", help="do not write the report at the end")
 

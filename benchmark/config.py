@@ -179,7 +179,7 @@ def parse_config(table: Mapping[str, Any], path: Path, text: str = "") -> Benchm
     if not isinstance(dataset_table, Mapping):
         raise InputError(f"{where}: [dataset] must be a table")
     spec = DatasetSpec.from_mapping(dataset_table, where=f"{where}: [dataset]")
-    spec = _resolve_rooms(spec, path, where)
+    spec = resolve_rooms(spec, path, where)
     seeds = _seeds(dataset_table, spec.seed, where)
 
     raw_methods = table.get("method")
@@ -211,7 +211,7 @@ def _string(value: Any, where: str) -> str:
     return value
 
 
-def _resolve_rooms(spec: DatasetSpec, path: Path, where: str) -> DatasetSpec:
+def resolve_rooms(spec: DatasetSpec, path: Path, where: str) -> DatasetSpec:
     """A rooms folder is relative to the config file; it must exist."""
     if spec.rooms == "builtin":
         return spec

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 from tabulate import tabulate
 
+from benchmark.config import resolve_rooms
 from datasets.characters import digitize, gross_shift
 from datasets.dataset import Dataset
 from datasets.errors import InputError
@@ -34,7 +35,8 @@ def read_dataset_spec(config: Path | None) -> DatasetSpec:
     table = data.get("dataset", {})
     if not isinstance(table, dict):
         raise InputError(f"{config}: [dataset] must be a table")
-    return DatasetSpec.from_mapping(table, where=f"{config}: [dataset]")
+    where = f"{config}: [dataset]"
+    return resolve_rooms(DatasetSpec.from_mapping(table, where=where), Path(config), str(config))
 
 
 def misplacement(dataset: Dataset, indices: np.ndarray) -> np.ndarray:
