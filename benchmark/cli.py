@@ -6,11 +6,23 @@ Exit status: 0 success, 2 bad input (one line on stderr, no traceback), 1 anythi
 from __future__ import annotations
 
 import argparse
+import sqlite3
 import sys
 from pathlib import Path
 from typing import Sequence
 
 from datasets.errors import InputError
+
+
+def _non_negative_int(text: str) -> int:
+    """argparse type: an integer >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} must be >= 0")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -23,10 +35,10 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--out", type=Path, required=True, help="output .npz file")
 
     show = sub.add_parser("show", help="draw a room, its trajectories, mapped points and character")
-    show.add_argument("room", help="room name (see `gslbench show --list`) or path to a room JSON file")
+    show.add_argument("room", help="room name (a built-in one, e.g. office-a, or one of the --rooms folder)")
     show.add_argument("--rooms", default="builtin", help='"builtin" or a folder of room files')
     show.add_argument("--config", type=Path, help="take corruption and sonar settings from this config")
-    show.add_argument("--seed", type=int, default=0)
+    show.add_argument("--seed", type=_non_negative_int, default=0, help="seed of the simulated runs (>= 0)")
     show.add_argument("--out", type=Path, help="output PNG (default: ROOM.png)")
 
     sub.add_parser("methods", help="list the registered methods and their parameters")
@@ -89,6 +101,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return dispatch(args)
     except InputError as exc:
         print(f"gslbench {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except sqlite3.DatabaseError as exc:
+        print(f"gslbench {args.command}: error: not a gslbench results database ({exc}); "
+              "choose another --out or remove the file", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a path the user gave cannot be read or written
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"gslbench {args.command}: error:{where}: {exc.strerror or exc}; check the path", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"gslbench {args.command}: interrupted", file=sys.stderr)

@@ -17,9 +17,24 @@ from datasets.errors import InputError
 from datasets.spec import Corruption, DatasetSpec
 from methods.base import load_method, method_parameters
 
+from benchmark.dataset_options import DatasetOptions, parse_options, split_dataset_table
+
 TOP_LEVEL_KEYS = ("title", "description", "dataset", "method", "robustness", "execution")
 METHOD_KEYS = ("name", "params", "label")
-ROBUSTNESS_AXES = ("sonar", "rotation_deg", "translation")
+#: the test corruption's axes (§2.2.1-2.2.2)
+CORRUPTION_AXES = ("sonar", "rotation_deg", "translation")
+#: other test-time axes (the open studies of §5.3): axis -> the DatasetSpec field it sets in the
+#: test sets only. start_heading_error_deg is the lost robot's initial heading error (§1: "a robot
+#: can also become disoriented"); the furniture axes move or remove obstacles.
+SPEC_AXES = {
+    "start_heading_error_deg": "start_heading_error_deg",
+    "furniture_shift_m": "test_furniture_shift_m",
+    "furniture_remove": "test_furniture_remove",
+}
+#: the spec axes' ranges (DatasetSpec.from_mapping's: degrees, metres, probability)
+SPEC_AXIS_RANGES = {"start_heading_error_deg": (0.0, 180.0), "furniture_shift_m": (0.0, 16.0),
+                    "furniture_remove": (0.0, 1.0)}
+ROBUSTNESS_AXES = (*CORRUPTION_AXES, *SPEC_AXES)
 EXECUTION_KEYS = ("jobs", "backend", "scheduler")
 BACKENDS = ("loky", "dask")
 
@@ -46,15 +61,23 @@ class MethodEntry:
 
 @dataclass(frozen=True)
 class Robustness:
-    """The ``[robustness]`` table: test-corruption values at which trained models are re-tested.
+    """The ``[robustness]`` table: test conditions at which trained models are re-tested.
 
-    Each axis is varied alone from the dataset's test corruption; the zero-corruption point is
-    always added.
+    Each axis is varied alone from the dataset's test sets: the three corruption axes, and the
+    :data:`SPEC_AXES` (initial heading error, furniture moved or removed), which change that
+    field of the test sets only. The zero-corruption point is always added.
     """
 
     sonar: tuple[float, ...] = ()
     rotation_deg: tuple[float, ...] = ()
     translation: tuple[float, ...] = ()
+    start_heading_error_deg: tuple[float, ...] = ()
+    furniture_shift_m: tuple[float, ...] = ()
+    furniture_remove: tuple[float, ...] = ()
+
+    def to_dict(self) -> dict[str, list[float]]:
+        """The axes as lists; a spec axis only when swept (so configs without one keep their key)."""
+        return {a: list(getattr(self, a)) for a in ROBUSTNESS_AXES if a in CORRUPTION_AXES or getattr(self, a)}
 
 
 @dataclass(frozen=True)
@@ -87,6 +110,8 @@ class BenchmarkConfig:
         The file's text, as given (stored in the results' ``runs`` table).
     dataset : DatasetSpec
         The ``[dataset]`` table with ``seed`` left at its default; see :attr:`seeds`.
+    options : DatasetOptions
+        The ``[dataset]`` keys the harness handles (unknown rooms, the digits dataset).
     seeds : tuple of int
         One dataset (and one cell per method variant) per seed.
     methods : tuple of MethodEntry
@@ -105,6 +130,7 @@ class BenchmarkConfig:
     execution: Execution = field(default_factory=Execution)
     title: str = ""
     description: str = ""
+    options: DatasetOptions = field(default_factory=DatasetOptions)
 
     def specs(self) -> list[DatasetSpec]:
         """The dataset spec of each seed, in seed order."""
@@ -115,12 +141,13 @@ class BenchmarkConfig:
         return {
             "title": self.title,
             "description": self.description,
-            "dataset": {k: v for k, v in self.dataset.to_dict().items() if k != "seed"} | {"seeds": list(self.seeds)},
+            "dataset": {k: v for k, v in self.dataset.to_dict().items() if k != "seed"} | {"seeds": list(self.seeds)}
+            | self.options.to_dict(),
             "method": [
                 {"name": m.name, "params": {k: list(v) for k, v in m.params.items()}, "label": m.label}
                 for m in self.methods
             ],
-            "robustness": None if self.robustness is None else {a: list(getattr(self.robustness, a)) for a in ROBUSTNESS_AXES},
+            "robustness": None if self.robustness is None else self.robustness.to_dict(),
             "execution": {"jobs": self.execution.jobs, "backend": self.execution.backend, "scheduler": self.execution.scheduler},
         }
 
@@ -178,8 +205,10 @@ def parse_config(table: Mapping[str, Any], path: Path, text: str = "") -> Benchm
     dataset_table = table.get("dataset", {})
     if not isinstance(dataset_table, Mapping):
         raise InputError(f"{where}: [dataset] must be a table")
-    spec = DatasetSpec.from_mapping(dataset_table, where=f"{where}: [dataset]")
+    spec_table, _ = split_dataset_table(dataset_table)
+    spec = DatasetSpec.from_mapping(spec_table, where=f"{where}: [dataset]")
     spec = resolve_rooms(spec, path, where)
+    options = parse_options(dataset_table, spec, f"{where}: [dataset]")
     seeds = _seeds(dataset_table, spec.seed, where)
 
     raw_methods = table.get("method")
@@ -192,10 +221,13 @@ def parse_config(table: Mapping[str, Any], path: Path, text: str = "") -> Benchm
     robustness = None
     if "robustness" in table:
         robustness = _robustness(table["robustness"], f"{where}: [robustness]")
+        if options.kind == "digits":
+            raise InputError(f'{where}: [robustness] re-tests rooms at other test conditions; it does not apply to '
+                             'kind = "digits": remove it')
     execution = _execution(table.get("execution", {}), f"{where}: [execution]")
     return BenchmarkConfig(
         path=path, text=text, dataset=spec.replace(seed=0), seeds=seeds, methods=methods,
-        robustness=robustness, execution=execution, title=title, description=description,
+        robustness=robustness, execution=execution, title=title, description=description, options=options,
     )
 
 
@@ -293,8 +325,12 @@ def _robustness(table: Any, where: str) -> Robustness:
         values = table.get(axis, [])
         values = values if isinstance(values, list) else [values]
         for v in values:
-            # the same ranges as the dataset's corruption (§2.2.1-2.2.2)
-            Corruption(**{axis: v}).validate(where)
+            if axis in SPEC_AXES:
+                lo, hi = SPEC_AXIS_RANGES[axis]
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
+                    raise InputError(f"{where}.{axis} = {v!r}: must be a number in [{lo:g}, {hi:g}]")
+            else:  # the same ranges as the dataset's corruption (§2.2.1-2.2.2)
+                Corruption(**{axis: v}).validate(where)
         axes[axis] = tuple(float(v) for v in values)
     return Robustness(**axes)
 

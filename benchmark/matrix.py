@@ -15,9 +15,10 @@ from typing import Any
 
 from datasets.errors import InputError
 from datasets.spec import DatasetSpec
-from methods.base import load_method, method_parameters
+from methods.base import ImageMethod, load_method, method_parameters
 
 from benchmark.config import BenchmarkConfig, MethodEntry
+from benchmark.dataset_options import DatasetOptions
 
 
 def canonical_json(value: Any) -> str:
@@ -25,9 +26,14 @@ def canonical_json(value: Any) -> str:
     return json.dumps(value, sort_keys=True, separators=(",", ":"))
 
 
-def cell_key(spec: DatasetSpec, method: str, params: dict[str, Any]) -> str:
-    """16 hex digits of the sha256 of the cell's canonical JSON (the seed is inside the spec)."""
-    text = canonical_json({"dataset": spec.to_dict(), "method": method, "params": params})
+def cell_key(spec: DatasetSpec, method: str, params: dict[str, Any], options: DatasetOptions | None = None) -> str:
+    """16 hex digits of the sha256 of the cell's canonical JSON (the seed is inside the spec).
+
+    ``options`` (unknown rooms, the digits dataset) enter the hash through
+    :meth:`DatasetOptions.describe`; the default options leave the key as without them.
+    """
+    dataset = spec.to_dict() if options is None else options.describe(spec)
+    text = canonical_json({"dataset": dataset, "method": method, "params": params})
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -51,7 +57,9 @@ class Cell:
     variant : str
         Readable label, e.g. ``"rfnn features=3"``.
     key : str
-        :func:`cell_key` of (spec, method, params).
+        :func:`cell_key` of (spec, method, params, options).
+    options : DatasetOptions
+        The harness-level ``[dataset]`` options (unknown rooms, the digits dataset).
     """
 
     spec: DatasetSpec
@@ -59,6 +67,7 @@ class Cell:
     params: dict[str, Any]
     variant: str
     key: str
+    options: DatasetOptions = DatasetOptions()
 
     @property
     def seed(self) -> int:
@@ -106,7 +115,7 @@ def expand(config: BenchmarkConfig) -> list[Cell]:
         for i, entry in enumerate(config.methods):
             where = f"{config.path}: [[method]] #{i + 1}"
             for params in param_grid(entry.params):
-                key = cell_key(spec, entry.name, params)
+                key = cell_key(spec, entry.name, params, config.options)
                 variant = variant_label(entry, params)
                 identity = canonical_json({"method": entry.name, "params": params})
                 if key in seen_keys:
@@ -114,10 +123,24 @@ def expand(config: BenchmarkConfig) -> list[Cell]:
                 if seen_variants.setdefault(variant, identity) != identity:
                     raise InputError(f"{where}: variant name {variant!r} is used twice; give the entries distinct labels")
                 seen_keys[key] = where
-                cells.append(Cell(spec=spec, method=entry.name, params=params, variant=variant, key=key))
+                cells.append(Cell(spec=spec, method=entry.name, params=params, variant=variant, key=key,
+                                  options=config.options))
     return cells
 
 
 def skip_reason(cell: Cell) -> str | None:
-    """The method's reason to skip the cell (``Method.invalid_reason``), or ``None``."""
-    return load_method(cell.method).invalid_reason(dict(cell.params))
+    """The method's reason to skip the cell (``Method.invalid_reason``), or ``None``.
+
+    On the digits dataset only image methods run (§5.2's question is about images): a method
+    that does not take images (not an :class:`~methods.base.ImageMethod`) is skipped. The
+    built-in methods check ``invalid_reason`` on the paper's 29 x 29 room character, so on the
+    8 x 8 digits it is not asked; the method's own ``fit`` validates its params for the input
+    it is given (a bad value fails the cell with the method's message).
+    """
+    cls = load_method(cell.method)
+    if cell.options.kind == "digits":
+        if not issubclass(cls, ImageMethod):
+            return (f'kind = "digits": {cell.method} is not an image method (it prepares sonar runs, not images); '
+                    "the digits study runs image methods only")
+        return None
+    return cls.invalid_reason(dict(cell.params))

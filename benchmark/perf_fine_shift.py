@@ -6,7 +6,8 @@ map over the same candidates (the default +-0.5 m in 5 cm steps: 441 translation
 
 - *brute force*: :func:`methods.fine_shift.brute_force_fine_shift`, one vectorised numpy
   (points x nodes) nearest-node computation per candidate, no per-point Python loop;
-- *fast*: :func:`methods.fine_shift.fine_shift_search` (lookup tables, bounds, exact re-scoring).
+- *fast*: :func:`methods.fine_shift.fine_shift_search` (lookup tables, bounds, exact re-scoring
+  block by block, dropping a candidate part-way once it provably cannot win).
 
 The brute force takes seconds per set, so it runs on a spread sample of the test sets
 (``N_BRUTE``, one from every room's block in turn); the ratio is measured on that sample, the
@@ -79,11 +80,12 @@ def main() -> None:
     plain_s = time.perf_counter() - start
 
     scored = np.mean([f.n_scored for f in found]) / len(km.nodes_)
+    dropped = np.mean([f.n_dropped for f in found]) / len(km.nodes_)
     print(f"{'search':<34} {'sets':>5} {'ms per set':>11}")
     print(f"{'brute force (numpy per candidate)':<34} {len(sample):>5} {brute_s / len(sample) * 1e3:>11.0f}")
     print(f"{'fast (tables + exact re-scoring)':<34} {len(sample):>5} {fast_sample / len(sample) * 1e3:>11.1f}")
     print(f"{'fast (tables + exact re-scoring)':<34} {len(clouds):>5} {fast_all / len(clouds) * 1e3:>11.1f}")
     print(f"{'no fine shifting (plain recall)':<34} {len(clouds):>5} {plain_s / len(clouds) * 1e3:>11.1f}")
     print(f"speed-up brute / fast on the same {len(sample)} sets: {brute_s / fast_sample:.0f}x (target >= 100); "
-          f"identical shifts and scores; candidates scored in full per room: {scored:.1f} of "
-          f"{len(km.shifts_) * len(km.rotations_)}", flush=True)
+          f"identical shifts and scores; candidates per room scored in full: {scored:.1f}, dropped part-way: "
+          f"{dropped:.1f}, of {len(km.shifts_) * len(km.rotations_)}", flush=True)

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Callable
 
 from benchmark import report_sections as sections
+from benchmark import report_studies as studies
 from benchmark.report_context import ReportContext
 from benchmark.report_data import load_report_data
 from benchmark.report_gallery import room_characters
@@ -28,6 +29,10 @@ SECTIONS: list[Section] = [
     sections.paper_vs_measured,
     sections.figure12,
     sections.robustness,
+    studies.disorientation,
+    studies.furniture,
+    studies.unknown_room,
+    studies.digits,
     sections.cost,
     sections.confusion,
     room_characters,

@@ -28,19 +28,33 @@ from scipy import stats
 from datasets.errors import InputError
 from methods.base import load_method, method_parameters
 
-#: robustness axis -> the ``results`` column holding its test corruption value
+from benchmark.schema import RESULT_COLUMNS
+
+#: robustness axis -> the ``results`` column holding its test value (corruption, heading, furniture)
 AXIS_COLUMNS: dict[str, str] = {
     "sonar": "test_sonar",
     "rotation_deg": "test_rotation_deg",
     "translation": "test_translation",
+    "start_heading_error_deg": "start_heading_error_deg",
+    "furniture_shift_m": "test_furniture_shift_m",
+    "furniture_remove": "test_furniture_remove",
 }
+
+#: the corruption axes (the others: heading error and furniture, the open studies of §5.3)
+CORRUPTION_AXIS_NAMES = ("sonar", "rotation_deg", "translation")
 
 #: robustness axis -> readable axis label with its unit
 AXIS_LABELS: dict[str, str] = {
     "sonar": "sonar corruption C_s (fraction of range)",
     "rotation_deg": "rotation corruption C_r (degrees per turn)",
     "translation": "translation corruption C_t (fraction of leg)",
+    "start_heading_error_deg": "initial heading error (degrees, uniform in ±e)",
+    "furniture_shift_m": "furniture moved by up to (metres)",
+    "furniture_remove": "probability of removing each obstacle",
 }
+
+#: columns added with the open studies: NULL in a rooms row written before them means the default 0
+_LATER_ZERO_COLUMNS = ("test_furniture_shift_m", "test_furniture_remove")
 
 
 @dataclass
@@ -63,6 +77,11 @@ class ReportData:
     results: pd.DataFrame
     runs: pd.DataFrame
     config: dict[str, Any]
+
+    @property
+    def kind(self) -> str:
+        """The latest run's dataset: ``"rooms"`` (the paper's) or ``"digits"`` (§5.2 study)."""
+        return str(self.config.get("dataset", {}).get("kind", "rooms"))
 
     @property
     def ok_test(self) -> pd.DataFrame:
@@ -103,7 +122,13 @@ def load_report_data(results_dir: Path) -> ReportData:
                 else pd.DataFrame())
     finally:
         con.close()
+    for column in RESULT_COLUMNS:  # a database written before a column existed: NULL, as the store migrates it
+        if column not in results:
+            results[column] = None
     results = results.sort_values(["method", "params", "seed", "condition", "cell_key"], kind="stable")
+    rooms_rows = results["dataset_kind"].isna() | (results["dataset_kind"] == "rooms")
+    for column in _LATER_ZERO_COLUMNS:
+        results.loc[rooms_rows & results[column].isna(), column] = 0.0
     config: dict[str, Any] = {}
     if len(runs) and isinstance(runs["config_json"].iloc[-1], str):
         config = json.loads(runs["config_json"].iloc[-1])
@@ -244,9 +269,13 @@ def robustness(data: ReportData, variants: pd.DataFrame) -> pd.DataFrame:
 
 
 def other_axes(data: ReportData, axis: str) -> dict[str, list[float]]:
-    """The distinct test corruptions of the *other* axes in the ``robustness:<axis>=…`` rows."""
+    """The distinct values of the *other* axes in the ``robustness:<axis>=…`` rows.
+
+    The three corruption axes always; heading error and furniture only where not all 0.
+    """
     r = data.results[data.results["condition"].str.startswith(f"robustness:{axis}=")]
-    return {a: sorted(set(r[c].dropna().astype(float))) for a, c in AXIS_COLUMNS.items() if a != axis}
+    values = {a: sorted(set(r[c].dropna().astype(float))) for a, c in AXIS_COLUMNS.items() if a != axis}
+    return {a: v for a, v in values.items() if a in CORRUPTION_AXIS_NAMES or any(x != 0 for x in v)}
 
 
 def clean_accuracy(data: ReportData, method: str, params: str) -> tuple[float, float]:
@@ -258,7 +287,7 @@ def clean_accuracy(data: ReportData, method: str, params: str) -> tuple[float, f
 
 
 def confusion(data: ReportData, method: str, params: str) -> tuple[list[str], np.ndarray] | None:
-    """Confusion counts of a variant's successful test rows, summed over seeds.
+    """Confusion counts of a variant's successful test rows, summed over seeds (trained rooms only).
 
     Returns
     -------
@@ -277,7 +306,9 @@ def confusion(data: ReportData, method: str, params: str) -> tuple[list[str], np
     rooms: list[str] = json.loads(g["rooms"].iloc[0])
     counts = np.zeros((len(rooms), len(rooms)), dtype=np.int64)
     for y_true, y_pred in zip(g["y_true"], g["y_pred"]):
-        np.add.at(counts, (np.asarray(json.loads(y_true), int), np.asarray(json.loads(y_pred), int)), 1)
+        t, p = np.asarray(json.loads(y_true), int), np.asarray(json.loads(y_pred), int)
+        known = t >= 0  # -1: a room the model was not trained on (its own section)
+        np.add.at(counts, (t[known], p[known]), 1)
     return rooms, counts
 
 

@@ -153,8 +153,8 @@ def cost_figure(path: Path, table: pd.DataFrame, colors: dict[str, str]) -> None
 
 
 @_styled
-def confusion_figure(path: Path, panels: list[tuple[str, list[str], np.ndarray]]) -> None:
-    """Confusion count matrices side by side: (title, room names, counts[true, predicted])."""
+def confusion_figure(path: Path, panels: list[tuple[str, list[str], np.ndarray]], what: str = "room") -> None:
+    """Confusion count matrices side by side: (title, class names, counts[true, predicted]); ``what`` names a class."""
     n_rooms = max(len(rooms) for _, rooms, _ in panels)
     side = max(3.2, 0.38 * n_rooms + 1.4)
     n_cols = min(2, len(panels))
@@ -173,8 +173,8 @@ def confusion_figure(path: Path, panels: list[tuple[str, list[str], np.ndarray]]
         ticks = range(len(rooms))
         ax.set_xticks(ticks, rooms, rotation=90, fontsize=7)
         ax.set_yticks(ticks, rooms, fontsize=7)
-        ax.set_xlabel("predicted room")
-        ax.set_ylabel("true room")
+        ax.set_xlabel(f"predicted {what}")
+        ax.set_ylabel(f"true {what}")
         ax.set_title(title)
     _save(fig, path)
 
@@ -202,4 +202,80 @@ def gallery_figure(path: Path, rooms: Sequence[str], rows: list[tuple[str, np.nd
                 ax.set_title(room, fontsize=8)
             if c == 0:
                 ax.set_ylabel(label, fontsize=7, rotation=0, ha="right", va="center")
+    _save(fig, path)
+
+
+@_styled
+def open_set_figure(path: Path, curves: pd.DataFrame, colors: dict[str, str]) -> None:
+    """The unknown-room trade-off: unknown rejection, and accuracy on the accepted known sets, vs known acceptance.
+
+    Parameters
+    ----------
+    curves : DataFrame
+        Output of :func:`benchmark.report_open_set.curves` (fractions).
+    """
+    fig = _figure(9.0, 4.2)
+    left, right = fig.subplots(1, 2, sharex=True)
+    for variant, g in curves.groupby("variant", sort=False):
+        color = colors.get(g["method"].iloc[0], "k")
+        left.plot(100 * g["accepted"], 100 * g["rejected"], color=color, label=variant)
+        right.plot(100 * g["accepted"], 100 * g["accuracy"], color=color, label=variant)
+    for ax in (left, right):
+        ax.axvline(95, color="0.4", ls=":", lw=1)
+        ax.set_xlabel("known rooms' test sets accepted (%)")
+        ax.set_xlim(0, 100)
+        ax.set_ylim(0, 102)
+    left.set_ylabel("unknown room's test sets rejected (%)")
+    left.set_title("Rejection of the unknown room vs acceptance")
+    right.set_ylabel("accuracy on the accepted known sets (%)")
+    right.set_title("Accuracy of what is accepted")
+    handles, labels = left.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4), fontsize=8)
+    _save(fig, path)
+
+
+@_styled
+def digits_figure(path: Path, rfnn: pd.DataFrame, others: pd.DataFrame, colors: dict[str, str]) -> None:
+    """Accuracy on handwritten digits vs RFNN features, the other methods as horizontal bands.
+
+    Parameters
+    ----------
+    rfnn : DataFrame
+        Columns ``features, accuracy_pct, accuracy_ci, series`` (one line per series).
+    others : DataFrame
+        Columns ``method, variant, accuracy_pct, accuracy_ci`` (one band per variant).
+    """
+    fig = _figure(6.4, 4.4)
+    ax = fig.add_subplot()
+    for i, (series, g) in enumerate(rfnn.groupby("series", sort=False)):
+        g = g.sort_values("features")
+        ax.errorbar(g["features"], g["accuracy_pct"], yerr=_err(g["accuracy_ci"]), marker="o", capsize=4,
+                    color=colors.get("rfnn", "C0") if i == 0 else f"C{(i + 5) % 10}", label=series)
+    styles = ("--", ":", "-.")
+    for i, (_, r) in enumerate(others.iterrows()):
+        color = colors.get(r["method"], "k")
+        ax.axhline(r["accuracy_pct"], color=color, ls=styles[i % len(styles)], lw=1.2, label=r["variant"])
+        if not np.isnan(r["accuracy_ci"]):
+            ax.axhspan(r["accuracy_pct"] - r["accuracy_ci"], r["accuracy_pct"] + r["accuracy_ci"], color=color, alpha=0.12)
+    if len(rfnn):
+        ax.set_xticks(sorted(set(rfnn["features"].astype(int))))
+    ax.set_xlabel("RFNN features (hidden neurons)")
+    ax.set_ylabel("accuracy on the test digits (%)")
+    ax.set_ylim(0, 102)
+    ax.set_title("Handwritten digits: RFNN vs the other image methods")
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=2, fontsize=8)
+    _save(fig, path)
+
+
+@_styled
+def digit_samples_figure(path: Path, images: np.ndarray, labels: Sequence[str]) -> None:
+    """One input image per class, as the methods see it (row 0 at the top, as the digit was written)."""
+    fig = _figure(1.0 * len(images) + 0.4, 1.4)
+    axes = fig.subplots(1, len(images), squeeze=False)[0]
+    for ax, image, label in zip(axes, images, labels):
+        ax.grid(False)
+        ax.imshow(image, cmap="gray_r", vmin=0, vmax=1, interpolation="nearest")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(label, fontsize=8)
     _save(fig, path)

@@ -12,6 +12,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from benchmark import report_figures as figs
+from benchmark.dataset_options import split_dataset_table
 from benchmark.report_context import ReportContext
 from datasets.errors import InputError
 from datasets.spec import Corruption, DatasetSpec
@@ -47,7 +48,7 @@ def characters(table: Mapping[str, Any]) -> tuple[list[str], list[tuple[str, np.
     """
     from datasets.generate import generate
 
-    spec = DatasetSpec.from_mapping(table)
+    spec = DatasetSpec.from_mapping(split_dataset_table(table)[0])  # the harness's own keys are not the spec's
     seeds = table.get("seeds")
     if seeds:
         spec = spec.replace(seed=int(seeds[0]))
@@ -67,8 +68,11 @@ def _per_room(dataset: Any, split: str, n_rooms: int) -> np.ndarray:
     return dataset.images[pick]
 
 
-def room_characters(ctx: ReportContext) -> str:
-    """Section 7: a gallery of each room's character, or a one-line note when it cannot be generated."""
+def room_characters(ctx: ReportContext) -> str | None:
+    """Section 7: a gallery of each room's character, or a one-line note when it cannot be generated
+    (``None`` for the digits: no rooms)."""
+    if ctx.data.kind == "digits":
+        return None
     table = ctx.data.config.get("dataset")
     if not isinstance(table, dict):
         return f"{TITLE}\n\nNot drawn: the database records no run config with a `[dataset]` table."

@@ -42,7 +42,7 @@ def headline(ctx: ReportContext) -> str:
             each = " · ".join(f"{r['variant']} {pct(r['accuracy_pct'], r['accuracy_ci'])} %"
                               for _, r in ctx.best.iterrows())
             lines.append(f"- **Best of each method:** {each}.")
-        sentence = tables.paper_sentence(ctx.table)
+        sentence = tables.paper_sentence(ctx.table) if ctx.data.kind == "rooms" else None  # the paper's rooms only
         if sentence:
             lines.append(f"- **Paper:** {sentence}; see [Paper vs measured](#paper-vs-measured).")
     if problems:
@@ -85,14 +85,22 @@ def summary(ctx: ReportContext) -> str | None:
     if ctx.table.empty:
         return None
     t = ctx.data.ok_test
-    setting = []
-    for split in ("train", "test"):
-        s, r, c = (_vals(t[f"{split}_{a}"]) for a in ("sonar", "rotation_deg", "translation"))
-        setting.append(f"C_s = {s}, C_r = {r}°, C_t = {c}")
     sizes = f"{_vals(t['n_train'])} training and {_vals(t['n_test'])} test sets"
+    if ctx.data.kind == "digits":
+        main = (f"The main result (condition `test`): scikit-learn's handwritten digits ({sizes}, i.e. images, "
+                "per seed; see [Open study: handwritten digits](#open-study-handwritten-digits)).")
+    else:
+        setting = []
+        for split in ("train", "test"):
+            s, r, c = (_vals(t[f"{split}_{a}"]) for a in ("sonar", "rotation_deg", "translation"))
+            setting.append(f"C_s = {s}, C_r = {r}°, C_t = {c}")
+        main = f"The main result (condition `test`): trained at {setting[0]}, tested at {setting[1]} ({sizes} per seed)."
+        if t["unknown_rooms"].notna().any():
+            main += (" Rooms withheld from training (see [Open study: unknown room](#open-study-unknown-room)) are "
+                     "left out of the accuracy: it is over the test sets of trained rooms.")
     return "\n".join([
         "## Summary", "",
-        f"The main result (condition `test`): trained at {setting[0]}, tested at {setting[1]} ({sizes} per seed).",
+        main,
         "Accuracy is the mean over seeds ± the half-width of the 95 % Student-t confidence interval "
         "(n − 1 degrees of freedom; `n/a` with a single seed). Misclassification = 100 − accuracy. "
         "Connections are weights between neurons, biases excluded (the paper's synapse count); free parameters "
@@ -109,8 +117,8 @@ def _vals(values: Iterable[float]) -> str:
 
 
 def paper_vs_measured(ctx: ReportContext) -> str | None:
-    """Section 2: the paper's figures beside ours, and why they differ."""
-    if ctx.table.empty:
+    """Section 2: the paper's figures beside ours, and why they differ (the paper's rooms only)."""
+    if ctx.table.empty or ctx.data.kind != "rooms":
         return None
     return "\n".join([
         "## Paper vs measured", "",
@@ -169,7 +177,9 @@ def costliest(ctx: ReportContext) -> str:
 
 
 def figure12(ctx: ReportContext) -> str | None:
-    """Section 3: misclassification vs RFNN features, with error bars (the paper's figure 12)."""
+    """Section 3: misclassification vs RFNN features, with error bars (the paper's figure 12; rooms only)."""
+    if ctx.data.kind != "rooms":
+        return None
     rfnn = ctx.table[ctx.table["method"] == "rfnn"]
     rows = []
     for _, r in rfnn.iterrows():
@@ -242,7 +252,8 @@ def cost(ctx: ReportContext) -> str | None:
 
 
 def confusion(ctx: ReportContext) -> str | None:
-    """Section 6: confusion matrices of the best variant of each method, and the most confused rooms."""
+    """Section 6: confusion matrices of the best variant of each method, and the most confused rooms (or digits)."""
+    what = "digit" if ctx.data.kind == "digits" else "room"
     panels, rows = [], []
     for _, b in ctx.best.iterrows():
         got = rd.confusion(ctx.data, b["method"], b["params"])
@@ -259,10 +270,12 @@ def confusion(ctx: ReportContext) -> str | None:
                      "Most confused (true → predicted: test sets)": worst})
     if not panels:
         return None
-    caption = ("Confusion matrices of each method's best variant on the test sets, summed over seeds: row = true "
-               "room, column = predicted room, numbers = test sets.")
+    caption = (f"Confusion matrices of each method's best variant on the test sets, summed over seeds: row = true "
+               f"{what}, column = predicted {what}, numbers = test sets"
+               + (" (of trained rooms only: the unknown room's are in its own section)."
+                  if ctx.data.ok_test["unknown_rooms"].notna().any() else "."))
     return "\n".join(["## Confusion matrices", "",
-                      ctx.figure("confusion.png", caption, lambda p: figs.confusion_figure(p, panels)), "",
+                      ctx.figure("confusion.png", caption, lambda p: figs.confusion_figure(p, panels, what)), "",
                       tables.markdown(pd.DataFrame(rows))])
 
 

@@ -16,13 +16,18 @@ The fast search (:func:`fine_shift_search`) gives the same candidate and the sam
    nearest node on a lattice of spacing ``h = step / sub``, so that every candidate translation
    is a whole number of cells;
 2. each point is snapped to a lattice *anchor*, and the approximate score of every candidate
-   is a sum of table look-ups (one compiled loop for all rooms and translations);
-3. the approximation error is bounded (:meth:`~methods.fine_shift_table.DistanceTable.anchors`),
-   which gives a lower and an upper bound on every candidate's exact score; candidates are
-   scored in full, in increasing order of their lower bound, until the next lower bound exceeds
-   the best score found. Every candidate that could beat or tie the best is therefore scored
-   exactly (per-point distances from :mod:`methods.nearest_node`, bit-identical to numpy's,
-   averaged by numpy), so the argmin and its tie-break are the brute force's.
+   is a sum of table look-ups (one compiled loop for all rooms and translations), kept per
+   block of points (:meth:`~methods.fine_shift_table.DistanceTable.block_sums`);
+3. the approximation error of every point is bounded
+   (:meth:`~methods.fine_shift_table.DistanceTable.anchors`), which gives a lower and an upper
+   bound on every candidate's exact score, and on each block's share of it; candidates are
+   scored, in increasing order of their lower bound, until the next lower bound exceeds the
+   best score found. A candidate is scored block by block and dropped as soon as its exact
+   partial sum plus the lower bound of its remaining blocks exceeds the best score found (so
+   it cannot win or tie). Every candidate that could beat or tie the best is therefore scored
+   to the end, and those within rounding of the best exactly (per-point distances from
+   :mod:`methods.nearest_node`, bit-identical to numpy's, averaged by numpy), so the argmin
+   and its tie-break are the brute force's.
 """
 
 from __future__ import annotations
@@ -35,7 +40,7 @@ import numba
 import numpy as np
 
 from methods.fine_shift_table import DistanceTable
-from methods.nearest_node import cell_distances
+from methods.nearest_node import shifted_cell_sum
 
 
 # ---------------------------------------------------------------------- candidates
@@ -137,37 +142,94 @@ def _sum_error_bound(n_points: int, score: float | np.ndarray) -> float | np.nda
 
 
 @numba.njit(cache=True)
-def _refine(px: np.ndarray, py: np.ndarray, rotation: np.ndarray, shifts: np.ndarray, lower: np.ndarray,
-            nx: np.ndarray, ny: np.ndarray, x0: float, y0: float, cell: float, ncy: int, starts: np.ndarray,
-            members: np.ndarray, out: np.ndarray) -> int:
-    """Score candidates (sorted by lower bound) until a lower bound exceeds the best upper bound.
+def _refine(xs: np.ndarray, ys: np.ndarray, fi: np.ndarray, fj: np.ndarray, shifts: np.ndarray, steps: np.ndarray,
+            sums: np.ndarray, slack: np.ndarray, quantum: float, block_starts: np.ndarray, nx: np.ndarray,
+            ny: np.ndarray, node_starts: np.ndarray, bits: int, ncx: int, ncy: int, pairs: np.ndarray,
+            starts: np.ndarray, members: np.ndarray, out: np.ndarray) -> tuple[int, int]:
+    """Score, room by room, the candidates that can win, in increasing order of their lower bound.
 
-    ``px[r], py[r]`` are the cloud's coordinates under rotation r; the nodes (nx, ny) are
-    searched through the room's cell index (``x0`` ... ``members``, see
-    :class:`methods.nearest_node.CellIndex`). Writes candidate c's score, summed in sequence
-    (within :func:`_sum_error_bound` of the exact score), to ``out[c]`` and returns how many
-    candidates were scored.
+    ``xs[r], ys[r]`` are the cloud under rotation r, its points in that rotation's block order,
+    and ``fi[r], fj[r]`` their lattice cells; ``sums[r], slack[r]`` its
+    :class:`~methods.fine_shift_table.BlockSums` (so block k of candidate c holds an exact sum
+    S_k with ``|S_k - sums[r, k, room, s] * quantum| <= slack[r, k]``, c = r * n_shifts + s).
+    Translation s is ``shifts[s]`` metres, ``steps[s]`` lattice steps. Room ``room``'s nodes
+    are ``nx, ny[node_starts[room]:node_starts[room + 1]]``, searched through its cell index
+    (``bits`` ... ``members``, see :func:`methods.nearest_node.shifted_cell_sum`).
+
+    Per room: the table bounds every candidate's score from below (L) and above (U); those with
+    L above the smallest U cannot win. The others are scored in increasing L, stopping once the
+    next L exceeds the best score found (plus its rounding bound, ``best``). A candidate is
+    scored block by block with exact per-point distances; after each block, the exact partial
+    sum plus the table's lower bound on the blocks still to go bounds its whole score from
+    below, and once that bound exceeds ``best`` it cannot win or tie: it is dropped unfinished.
+    A finished candidate's score, summed in sequence (within :func:`_sum_error_bound` of the
+    exact score), goes to ``out[room, c]``; the rest of ``out`` is left alone (NaN).
+
+    Returns
+    -------
+    n_full, n_dropped : int
+        Candidates scored to the end, and candidates dropped part-way, all rooms together.
     """
-    n = px.shape[1]
-    xs = np.empty(n)
-    ys = np.empty(n)
-    dist = np.empty(n)
-    best_upper = np.inf
-    for c in range(lower.shape[0]):
-        if lower[c] > best_upper:
-            return c
-        r = rotation[c]
-        for p in range(n):  # the same additions as `points + shift` in numpy
-            xs[p] = px[r, p] + shifts[c, 0]
-            ys[p] = py[r, p] + shifts[c, 1]
-        cell_distances(xs, ys, nx, ny, x0, y0, cell, ncy, starts, members, dist)
-        total = 0.0
-        for p in range(n):
-            total += dist[p]
-        s = total / n
-        out[c] = s
-        best_upper = min(best_upper, s + _sum_error_bound(n, s))
-    return lower.shape[0]
+    n_rot, n = xs.shape
+    n_blocks = block_starts.shape[0] - 1
+    n_rooms, n_shifts = sums.shape[2], shifts.shape[0]
+    n_cand = n_rot * n_shifts
+    bound = np.zeros(n_rot)  # per rotation: |approximate mean - exact mean| <= bound, every candidate
+    for r in range(n_rot):
+        for k in range(n_blocks):
+            bound[r] += slack[r, k]
+        bound[r] /= n
+    lower = np.empty(n_cand)
+    upper = np.empty(n_cand)
+    rest = np.empty(n_blocks)  # rest[k]: lower bound on the exact sum of blocks k + 1 ...
+    n_full = n_dropped = 0
+    for room in range(n_rooms):
+        rx = nx[node_starts[room] : node_starts[room + 1]]
+        ry = ny[node_starts[room] : node_starts[room + 1]]
+        room_pairs, room_starts = pairs[room], starts[room]
+        smallest_upper = np.inf
+        for c in range(n_cand):
+            r, s = c // n_shifts, c % n_shifts
+            total = 0
+            for k in range(n_blocks):
+                total += sums[r, k, room, s]
+            approx = total * quantum / n
+            lower[c] = approx - bound[r]
+            upper[c] = approx + bound[r]
+            smallest_upper = min(smallest_upper, upper[c])
+        hopeful = np.flatnonzero(lower <= smallest_upper)
+        order = hopeful[np.argsort(lower[hopeful])]
+        best = np.inf
+        for c in order:
+            if lower[c] > best:
+                break
+            r, s = c // n_shifts, c % n_shifts
+            below = 0.0
+            for k in range(n_blocks - 1, -1, -1):
+                rest[k] = below
+                below += sums[r, k, room, s] * quantum - slack[r, k]
+            partial = 0.0
+            dropped = False
+            for k in range(n_blocks):
+                b0, b1 = block_starts[k], block_starts[k + 1]
+                partial += shifted_cell_sum(xs[r, b0:b1], ys[r, b0:b1], fi[r, b0:b1], fj[r, b0:b1], steps[s, 0],
+                                            steps[s, 1], shifts[s, 0], shifts[s, 1], bits, rx, ry, ncx, ncy,
+                                            room_pairs, room_starts, members)
+                if k < n_blocks - 1:
+                    floor = (partial + rest[k]) / n
+                    # margin: the rounding of the partial sum, of `rest` and of the exact mean,
+                    # each bounded via magnitudes (partial / n and the exact mean <= upper[c])
+                    if floor - 2.0 * _sum_error_bound(n, upper[c] + abs(rest[k]) / n) > best:
+                        dropped = True
+                        break
+            if dropped:
+                n_dropped += 1
+                continue
+            score = partial / n
+            out[room, c] = score
+            best = min(best, score + _sum_error_bound(n, score))
+            n_full += 1
+    return n_full, n_dropped
 
 
 @dataclass(frozen=True)
@@ -184,11 +246,20 @@ class FineShiftResult:
     n_scored : int
         Candidates scored in full (every point's exact nearest-node distance), all rooms
         together; the brute force scores ``n_rooms * n_candidates``.
+    n_dropped : int
+        Candidates whose exact scoring began but stopped part-way, once the points scored so
+        far proved that they cannot win.
     """
 
     scores: np.ndarray
     index: np.ndarray
     n_scored: int
+    n_dropped: int
+
+
+#: Blocks of points a candidate is scored in (see :func:`_refine`): more blocks drop losing
+#: candidates earlier, at the cost of more (small) accumulators in the table pass.
+N_BLOCKS = 8
 
 
 def fine_shift_search(
@@ -200,14 +271,15 @@ def fine_shift_search(
 ) -> FineShiftResult:
     """Best candidate per room, identical to :func:`brute_force_fine_shift` (same index, same score).
 
-    Per room: (1) table look-ups bound every candidate's score from below (L) and above (U);
-    candidates with L above the smallest U cannot win. (2) The rest are scored, in increasing
-    L, by a compiled loop (a sequential sum, within :func:`_sum_error_bound` of the exact
-    score), stopping once the next L exceeds the best score found plus that bound. (3) Those
-    whose score could still tie or beat the best are scored exactly (numpy's mean of the
-    compiled per-point distances, which equal numpy's); the lowest score wins, ties going to
-    the lowest candidate index. Steps 2 and 3 find each point's nearest node through the
-    table's :class:`~methods.nearest_node.CellIndex`.
+    (1) Table look-ups, summed over blocks of points (:meth:`DistanceTable.block_sums`), bound
+    every candidate's score from below and above. (2) One compiled pass (:func:`_refine`)
+    scores, per room, the candidates that can still win, block by block, dropping each as soon
+    as its exact partial sum plus the table's bound on the rest proves it cannot win or tie;
+    the finished ones get a sequential sum, within :func:`_sum_error_bound` of the exact score.
+    (3) Those whose score could still tie or beat the best are scored exactly (numpy's mean of
+    the compiled per-point distances, which equal numpy's, in the cloud's own point order);
+    the lowest score wins, ties going to the lowest candidate index. Steps 2 and 3 find each
+    point's nearest node through the table's :class:`~methods.nearest_node.CellIndex`.
 
     Parameters
     ----------
@@ -221,40 +293,36 @@ def fine_shift_search(
     rotations_deg : ndarray of shape (n_rotations,)
         :func:`candidate_rotations`.
     """
-    n_rooms, n_shifts = len(nodes_per_room), len(shifts)
+    n_rooms, n_shifts, n = len(nodes_per_room), len(shifts), len(cloud)
     turned = np.stack([rotate_about_centroid(cloud, float(a)) for a in rotations_deg])
-    px, py = np.ascontiguousarray(turned[:, :, 0]), np.ascontiguousarray(turned[:, :, 1])
-    lower = np.empty((n_rooms, len(turned) * n_shifts))
-    upper = np.empty_like(lower)
-    for r, pts in enumerate(turned):
-        approx, bound = table.approximate_scores(pts)
-        lower[:, r * n_shifts : (r + 1) * n_shifts] = approx - bound
-        upper[:, r * n_shifts : (r + 1) * n_shifts] = approx + bound
-    all_shifts = np.tile(shifts, (len(turned), 1))
+    blocks = [table.block_sums(pts, N_BLOCKS) for pts in turned]
+    xs = np.stack([pts[b.order, 0] for pts, b in zip(turned, blocks)])
+    ys = np.stack([pts[b.order, 1] for pts, b in zip(turned, blocks)])
+    fi = np.floor((xs - table.origin[0]) / table.step).astype(np.int64)
+    fj = np.floor((ys - table.origin[1]) / table.step).astype(np.int64)
+    steps = np.rint(shifts / table.step).astype(np.int64)  # exact: shifts are step * integer
+    sums = np.stack([b.sums for b in blocks])
+    slack = np.stack([b.slack for b in blocks])
+    nx = np.concatenate([nodes[:, 0] for nodes in nodes_per_room])
+    ny = np.concatenate([nodes[:, 1] for nodes in nodes_per_room])
+    node_starts = np.concatenate([[0], np.cumsum([len(nodes) for nodes in nodes_per_room])])
     cells = table.cells
-    scores = np.empty(n_rooms)
-    best_index = np.empty(n_rooms, dtype=np.int64)
-    n_scored = 0
-    for room in range(n_rooms):
-        lo = lower[room]
-        hopeful = np.flatnonzero(lo <= upper[room].min())
-        order = hopeful[np.argsort(lo[hopeful], kind="stable")]
-        approx_exact = np.empty(len(order))
+    sequential = np.full((n_rooms, len(turned) * n_shifts), np.nan)
+    n_full, n_dropped = _refine(xs, ys, fi, fj, shifts, steps, sums, slack, table.quantum, blocks[0].block_starts,
+                                nx, ny, node_starts, table.cell_bits, cells.shape[0], cells.shape[1], cells.pairs,
+                                cells.starts, cells.members, sequential)
+    margin = _sum_error_bound(n, sequential)
+    ceiling = np.nanmin(sequential + margin, axis=1)
+    scores = np.full(n_rooms, np.inf)
+    best_index = np.full(n_rooms, -1, dtype=np.int64)
+    dist = np.empty(n)
+    # in increasing (room, candidate) order; NaN (unfinished) compares false
+    for room, k in np.argwhere(sequential - margin <= ceiling[:, None]):
+        moved = turned[k // n_shifts] + shifts[k % n_shifts]
         nodes = nodes_per_room[room]
-        nx, ny = (np.ascontiguousarray(nodes[:, k]) for k in (0, 1))
-        index = (cells.origin[0], cells.origin[1], cells.cell_m, cells.shape[1], cells.starts[room], cells.members)
-        done = _refine(px, py, order // n_shifts, all_shifts[order], lo[order], nx, ny, *index, approx_exact)
-        order, approx_exact = order[:done], approx_exact[:done]
-        margin = _sum_error_bound(len(cloud), approx_exact)
-        ceiling = (approx_exact + margin).min()
-        best, best_k = np.inf, -1
-        dist = np.empty(len(cloud))
-        for k in np.sort(order[approx_exact - margin <= ceiling]):
-            moved = turned[k // n_shifts] + shifts[k % n_shifts]
-            cells.distances(room, np.ascontiguousarray(moved[:, 0]), np.ascontiguousarray(moved[:, 1]), nx, ny, dist)
-            s = float(dist.mean())  # numpy's own mean of numpy-identical distances: the exact score
-            if s < best:  # ascending k: a tie keeps the lower index
-                best, best_k = s, int(k)
-        n_scored += done
-        scores[room], best_index[room] = best, best_k
-    return FineShiftResult(scores=scores, index=best_index, n_scored=n_scored)
+        cells.distances(room, np.ascontiguousarray(moved[:, 0]), np.ascontiguousarray(moved[:, 1]),
+                        np.ascontiguousarray(nodes[:, 0]), np.ascontiguousarray(nodes[:, 1]), dist)
+        s = float(dist.mean())  # numpy's own mean of numpy-identical distances: the exact score
+        if s < scores[room]:  # ascending k: a tie keeps the lower index
+            scores[room], best_index[room] = s, int(k)
+    return FineShiftResult(scores=scores, index=best_index, n_scored=n_full, n_dropped=n_dropped)

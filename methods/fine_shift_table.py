@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import NamedTuple, Sequence
 
 import numba
 import numpy as np
 
-from methods.nearest_node import CellIndex
+from methods.nearest_node import CELL_M, CellIndex
 
 #: Largest lattice spacing (metres). Finer cells tighten the error bound (fewer candidates scored
 #: in full) at the cost of memory and build time; 2 cm (3 cells per 5 cm step) keeps both small.
@@ -48,20 +48,50 @@ def _distance_grid(nx: np.ndarray, ny: np.ndarray, x0: float, y0: float, step: f
 
 @numba.njit(cache=True)
 def _accumulate(rows: np.ndarray, n_rooms: int, rho: np.ndarray, sigma: np.ndarray, ci: np.ndarray, cj: np.ndarray,
-                n_steps: int, out: np.ndarray) -> None:
-    """``out[a, b * n_rooms + room] += values[rho, sigma, ci + a - n, cj + b - n, room]`` over the points.
+                block_starts: np.ndarray, n_steps: int, out: np.ndarray) -> None:
+    """``out[k, a, b * n_rooms + room] += values[rho, sigma, ci + a - n, cj + b - n, room]`` over block k's points.
 
     ``rows`` is the table viewed as (sub, sub, GX, GY * n_rooms): with rooms the last axis, one
-    point's look-ups for a row of translations and every room are one contiguous run (that
-    vectorises); the integer sums are exact.
+    point's look-ups for a row of translations and every room are one contiguous run, added by
+    an explicit loop over views (it vectorises; an array-expression ``+=`` on slices is about 3x
+    slower here); the integer sums are exact. Block k is points ``block_starts[k]`` to
+    ``block_starts[k + 1] - 1``.
     """
     width = 2 * n_steps + 1
     run = width * n_rooms
-    for p in range(ci.shape[0]):
-        start = (cj[p] - n_steps) * n_rooms
-        i0 = ci[p] - n_steps
-        for a in range(width):
-            out[a] += rows[rho[p], sigma[p], i0 + a, start : start + run]
+    for k in range(block_starts.shape[0] - 1):
+        acc = out[k]
+        for p in range(block_starts[k], block_starts[k + 1]):
+            start = (cj[p] - n_steps) * n_rooms
+            i0 = ci[p] - n_steps
+            plane = rows[rho[p], sigma[p]]
+            for a in range(width):
+                src = plane[i0 + a, start : start + run]
+                dst = acc[a]
+                for q in range(run):
+                    dst[q] += src[q]
+
+
+class BlockSums(NamedTuple):
+    """Table look-ups of one cloud summed block by block (:meth:`DistanceTable.block_sums`).
+
+    Attributes
+    ----------
+    order : ndarray of shape (n_points,), int64
+        The points in anchor order; block k is ``order[block_starts[k]:block_starts[k + 1]]``.
+    block_starts : ndarray of shape (n_blocks + 1,), int64
+    sums : ndarray of shape (n_blocks, n_rooms, (2 n_steps + 1) ** 2), int32 or int64
+        Block k's look-ups summed, in table units (exact integers), per room and candidate
+        translation (:func:`methods.fine_shift.candidate_shifts` order).
+    slack : ndarray of shape (n_blocks,)
+        For every room and translation t, block k's exact sum of distances lies within
+        ``slack[k]`` metres of ``sums[k] * quantum`` (see :meth:`DistanceTable.anchors`).
+    """
+
+    order: np.ndarray
+    block_starts: np.ndarray
+    sums: np.ndarray
+    slack: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -90,7 +120,12 @@ class DistanceTable:
     n_steps : int
         Translations run from ``-n_steps`` to ``n_steps`` steps per axis.
     cells : methods.nearest_node.CellIndex
-        Over the same box: the exact nearest-node search used to score candidates in full.
+        Over the same box: the exact nearest-node search used to score candidates in full. Its
+        cells are ``2 ** cell_bits`` translation steps wide, aligned with the lattice, so that a
+        point's cell after a translation is its cell before, offset by whole steps
+        (:func:`methods.nearest_node.shifted_cell_sum`).
+    cell_bits : int
+        See ``cells``: the largest power of two steps not wider than ``CELL_M`` (at least 1 step).
     """
 
     values: np.ndarray
@@ -100,6 +135,7 @@ class DistanceTable:
     sub: int
     n_steps: int
     cells: CellIndex
+    cell_bits: int
 
     @classmethod
     def build(
@@ -145,25 +181,26 @@ class DistanceTable:
                 for sigma in range(sub):
                     _distance_grid(nx, ny, origin[0] + rho * h, origin[1] + sigma * h, shift_step_m, grid)
                     values[rho, sigma, :, :, r] = np.rint(grid / quantum)
-        cells = CellIndex.build(nodes_per_room, origin, (gx * shift_step_m, gy * shift_step_m))
-        return cls(values=values, quantum=quantum, origin=origin, step=shift_step_m, sub=sub, n_steps=n_steps, cells=cells)
+        cell_bits = max(0, math.floor(math.log2(CELL_M / shift_step_m) + 1e-9))
+        cells = CellIndex.build(nodes_per_room, origin, (gx * shift_step_m, gy * shift_step_m), shift_step_m * 2**cell_bits)
+        return cls(values=values, quantum=quantum, origin=origin, step=shift_step_m, sub=sub, n_steps=n_steps,
+                   cells=cells, cell_bits=cell_bits)
 
-    def anchors(self, points: np.ndarray) -> tuple[tuple[np.ndarray, ...], float]:
-        """Snap points to anchor lattice points and bound the resulting score error.
+    def anchors(self, points: np.ndarray) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+        """Snap points to anchor lattice points and bound each point's look-up error.
 
         For a point p with anchor g and a candidate translation t (a whole number of cells),
         the table holds D(g + t) to within ``quantum / 2``, D being the distance to the nearest
-        node. D is 1-Lipschitz, so |D(p + t) - D(g + t)| <= |p - g| =: e_p, and the mean of the
-        look-ups differs from the exact score (the mean of D(p + t)) by at most
-        mean(e_p) + quantum / 2 (+ 1e-9 m for float64 rounding). The bound holds for every
-        candidate translation at once.
+        node. D is 1-Lipschitz, so |D(p + t) - D(g + t)| <= |p - g| =: e_p, and the look-up
+        differs from D(p + t) by at most e_p + quantum / 2 (+ 1e-9 m for float64 rounding),
+        for every candidate translation at once.
 
         Returns
         -------
         index : tuple of 4 ndarray of shape (n_points,), int64
             ``rho, sigma, I, J`` of each anchor (see the class docstring).
-        bound : float
-            |approximate score - exact score| <= bound for every candidate translation.
+        slack : ndarray of shape (n_points,)
+            |look-up - D(p + t)| <= slack[p] (metres) for every candidate translation t.
         """
         h = self.step / self.sub
         gx, gy = self.values.shape[2:4]
@@ -175,7 +212,35 @@ class DistanceTable:
         ax = self.origin[0] + rho * h + ci * self.step
         ay = self.origin[1] + sigma * h + cj * self.step
         e = np.hypot(points[:, 0] - ax, points[:, 1] - ay)
-        return (rho, sigma, ci, cj), float(e.mean()) + self.quantum / 2 + _ROUNDING_SLACK_M
+        return (rho, sigma, ci, cj), e + (self.quantum / 2 + _ROUNDING_SLACK_M)
+
+    def block_sums(self, points: np.ndarray, n_blocks: int) -> BlockSums:
+        """Look-ups of every room and candidate translation, summed over blocks of points.
+
+        The points are sorted by anchor (neighbouring look-ups: cache-friendly) and cut into
+        ``n_blocks`` runs of near-equal length (fewer if there are fewer points); each run's
+        look-ups are summed separately, in one compiled pass for all blocks, rooms and
+        translations.
+
+        Parameters
+        ----------
+        points : ndarray of shape (n_points, 2), n_points >= 1
+        n_blocks : int, >= 1
+        """
+        (rho, sigma, ci, cj), slack = self.anchors(points)
+        gx, gy = self.values.shape[2:4]
+        order = np.argsort(((rho * self.sub + sigma) * gx + ci) * gy + cj, kind="stable")  # table order
+        n_blocks = max(1, min(n_blocks, len(points)))
+        block_starts = np.linspace(0, len(points), n_blocks + 1).round().astype(np.int64)
+        width = 2 * self.n_steps + 1
+        n_rooms = self.values.shape[4]
+        # int32 sums are exact while n_points * 65535 < 2**31 (and vectorise twice as wide)
+        acc = np.zeros((n_blocks, width, width * n_rooms), dtype=np.int32 if len(points) < 2**15 else np.int64)
+        rows = self.values.reshape(*self.values.shape[:3], -1)
+        _accumulate(rows, n_rooms, rho[order], sigma[order], ci[order], cj[order], block_starts, self.n_steps, acc)
+        sums = acc.reshape(n_blocks, width * width, n_rooms).transpose(0, 2, 1)
+        slack = np.add.reduceat(slack[order], block_starts[:-1])
+        return BlockSums(order=order, block_starts=block_starts, sums=sums, slack=slack)
 
     def approximate_scores(self, points: np.ndarray) -> tuple[np.ndarray, float]:
         """Approximate score of every room and candidate translation, and its error bound.
@@ -189,20 +254,14 @@ class DistanceTable:
         scores : ndarray of shape (n_rooms, (2 n_steps + 1) ** 2)
             Columns in :func:`methods.fine_shift.candidate_shifts` order.
         bound : float
-            See :meth:`anchors`.
+            |approximate score - exact score| <= bound for every room and candidate translation:
+            the mean of the points' slacks (:meth:`anchors`).
         """
-        (rho, sigma, ci, cj), bound = self.anchors(points)
-        order = np.lexsort((cj, ci, sigma, rho))  # neighbouring look-ups: cache-friendly
-        width = 2 * self.n_steps + 1
-        n_rooms = self.values.shape[4]
-        # int32 sums are exact while n_points * 65535 < 2**31 (and vectorise twice as wide)
-        acc = np.zeros((width, width * n_rooms), dtype=np.int32 if len(points) < 2**15 else np.int64)
-        rows = self.values.reshape(*self.values.shape[:3], -1)
-        _accumulate(rows, n_rooms, rho[order], sigma[order], ci[order], cj[order], self.n_steps, acc)
-        scores = acc.reshape(width * width, n_rooms).T.astype(np.float64) * (self.quantum / len(points))
-        return scores, bound
+        blocks = self.block_sums(points, 1)
+        return blocks.sums[0].astype(np.float64) * (self.quantum / len(points)), float(blocks.slack[0]) / len(points)
 
     @property
     def nbytes(self) -> int:
         """Memory held by the tables and the cell index."""
-        return int(self.values.nbytes + self.cells.starts.nbytes + self.cells.members.nbytes)
+        c = self.cells
+        return int(self.values.nbytes + c.starts.nbytes + c.members.nbytes + c.pairs.nbytes)

@@ -74,6 +74,6 @@ def test_show_command_draws_png(tmp_path, capsys):
     assert str(out) in capsys.readouterr().out
 
 
-def test_show_unknown_room_is_bad_input(capsys):
-    assert main(["show", "kitchen", "--out", "/tmp/never.png"]) == 2
+def test_show_unknown_room_is_bad_input(tmp_path, capsys):
+    assert main(["show", "kitchen", "--out", str(tmp_path / "never.png")]) == 2
     assert "kitchen" in capsys.readouterr().err

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -56,4 +57,8 @@ def test_reduced_paper_run(tmp_path):
     clean = [float(r["accuracy"]) for r in rows if r["condition"] == "robustness:none=0"]
     assert sum(clean) / len(clean) >= 0.3
     report = out / "report.md"
-    assert report.is_file() and report.stat().st_size > 0
+    text = report.read_text(encoding="utf-8")
+    for heading in ("## Headline", "## Summary", "## Paper vs measured", "## Robustness", "## Run facts"):
+        assert heading in text, heading
+    figures = re.findall(r"!\[[^\]]*\]\(([^)]+\.png)\)", text)
+    assert figures and all((out / f).is_file() for f in figures), figures

@@ -16,7 +16,7 @@ from methods.fine_shift import (
 )
 from methods.fine_shift_table import DistanceTable
 from methods.kohonen import KohonenClassifier
-from methods.nearest_node import CellIndex, all_node_distances, compiled_score
+from methods.nearest_node import CellIndex, all_node_distances, compiled_score, shifted_cell_sum
 
 
 def oracle(cloud, nodes, shifts, rotations):
@@ -67,6 +67,11 @@ def test_cell_index_finds_the_nearest_node_bit_for_bit():
     maps = random_maps(rng, n_rooms=2, n_nodes=30)
     index = CellIndex.build(maps, np.array([-1.0, -1.0]), (8.0, 7.0))
     assert 1 <= index.mean_candidates < 6  # short lists: the point of the index
+    counts = np.diff(index.starts, axis=1)
+    short = counts <= 2
+    assert short.mean() > 0.5 and (index.pairs[~short] == -1).all()
+    first, last = index.members[index.starts[:, :-1]], index.members[index.starts[:, 1:] - 1]
+    assert np.array_equal(index.pairs[short], np.stack([first[short], last[short]], axis=-1))
     pts = rng.uniform(-2, 9, size=(5000, 2))  # some off the grid, which fall back to every node
     xs, ys = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
     for room, nodes in enumerate(maps):
@@ -76,6 +81,52 @@ def test_cell_index_finds_the_nearest_node_bit_for_bit():
         all_node_distances(xs, ys, nx, ny, via_all)
         numpy = np.sqrt(((pts[:, None, :] - nodes[None]) ** 2).sum(-1).min(axis=1))
         assert np.array_equal(via_cells, numpy) and np.array_equal(via_all, numpy)
+
+
+def test_shifted_cell_sum_is_numpys_sum_of_distances_even_on_cell_edges():
+    """Integer cell offsets instead of a division per point: still every point's nearest node."""
+    rng = np.random.default_rng(6)
+    maps = random_maps(rng, n_rooms=2, n_nodes=30)
+    table = DistanceTable.build(maps, 4, 0.05, (6.0, 5.0))
+    cells, step, x0 = table.cells, table.step, table.origin
+    assert cells.cell_m == 2 * step and table.cell_bits == 1  # 10 cm cells, two 5 cm steps wide
+    # points on lattice lines (where rounding decides the cell), inside, and beyond the index
+    on_edges = x0 + step * rng.integers(0, 130, size=(400, 2)) + rng.choice([0.0, 1e-15, -1e-15], size=(400, 2))
+    pts = np.concatenate([on_edges, rng.uniform(-1.5, 8.5, size=(400, 2))])
+    xs, ys = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
+    fi = np.floor((xs - x0[0]) / step).astype(np.int64)
+    fj = np.floor((ys - x0[1]) / step).astype(np.int64)
+    shifts = candidate_shifts(0.2, step)
+    for room, nodes in enumerate(maps):
+        nx, ny = np.ascontiguousarray(nodes[:, 0]), np.ascontiguousarray(nodes[:, 1])
+        for k in rng.choice(len(shifts), size=8, replace=False):
+            a, b = np.rint(shifts[k] / step).astype(np.int64)
+            q = pts + shifts[k]
+            numpy = np.sqrt(((q[:, None, :] - nodes[None]) ** 2).sum(-1).min(axis=1))
+            total = shifted_cell_sum(xs, ys, fi, fj, a, b, shifts[k][0], shifts[k][1], table.cell_bits, nx, ny,
+                                     *cells.shape, cells.pairs[room], cells.starts[room], cells.members)
+            expected = 0.0
+            for d in numpy:  # the same sequential sum
+                expected += d
+            assert total == expected
+
+
+def test_block_sums_bound_each_block_and_add_up():
+    """The premise of dropping a candidate part-way: every block's exact sum is within its slack."""
+    rng = np.random.default_rng(7)
+    maps = random_maps(rng)
+    table = DistanceTable.build(maps, 6, 0.05, (6.0, 5.0))
+    shifts = candidate_shifts(0.3, 0.05)
+    cloud = np.concatenate([rng.uniform(0, [6, 5], size=(250, 2)), rng.uniform(-1, 8, size=(50, 2))])
+    blocks = table.block_sums(cloud, 8)
+    assert np.array_equal(np.sort(blocks.order), np.arange(len(cloud))) and blocks.block_starts[-1] == len(cloud)
+    approx, bound = table.approximate_scores(cloud)
+    assert np.allclose(blocks.sums.sum(axis=0) * table.quantum / len(cloud), approx, rtol=0, atol=1e-12)
+    assert np.isclose(blocks.slack.sum() / len(cloud), bound)
+    for k in range(8):
+        part = cloud[blocks.order[blocks.block_starts[k]:blocks.block_starts[k + 1]]]
+        exact = np.array([[len(part) * nearest_node_score(part + t, m) for t in shifts] for m in maps])
+        assert np.abs(blocks.sums[k] * table.quantum - exact).max() <= blocks.slack[k]
 
 
 def test_table_bound_holds_for_every_candidate():
@@ -96,6 +147,7 @@ def test_table_bound_holds_for_every_candidate():
 def test_random_clouds_match_the_oracle(rotations):
     rng = np.random.default_rng(3)
     maps = random_maps(rng)
+    n_dropped = 0
     for trial in range(4):
         base = maps[trial % len(maps)]
         cloud = base[rng.integers(len(base), size=150)] + rng.normal(0, 0.15, size=(150, 2)) + rng.uniform(-0.3, 0.3, 2)
@@ -106,6 +158,8 @@ def test_random_clouds_match_the_oracle(rotations):
             assert found.index[room] == index
             assert found.scores[room] == score  # bit for bit
         assert found.n_scored < len(maps) * len(shifts) * len(rots) / 2  # the table did prune
+        n_dropped += found.n_dropped
+    assert n_dropped > 0  # and some candidates were dropped part-way, the results unchanged
 
 
 def test_ties_go_to_the_lowest_candidate_index():

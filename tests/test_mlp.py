@@ -56,7 +56,7 @@ def test_clone_and_cross_val_score(small):
     clf = MLPClassifier(hidden_layer_sizes=16, max_iter=50)
     assert clone(clf).get_params() == clf.get_params()
     scores = cross_val_score(clf, X, y, cv=2)
-    assert scores.shape == (2,) and np.all(scores > 0.1)
+    assert scores.shape == (2,) and np.all(scores > 0.3), scores  # ten rooms: chance is 0.1
 
 
 def test_registered_as_mlp():

@@ -1,0 +1,58 @@
+"""A method never sees the truth: only ``Run`` objects (mapped points, dead-reckoned poses) reach it.
+
+Checked at the runner, the one place where generated datasets meet methods, on a real
+generated dataset, so that it holds for every method, built-in or plugin.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+import benchmark.runner as runner
+from benchmark.matrix import Cell, cell_key
+from benchmark.runner import conditions, load_dataset, run_cell
+from datasets.dataset import Run
+from datasets.generate import load_or_generate
+from datasets.spec import DatasetSpec
+from methods.base import CloudMethod
+
+SPEC = DatasetSpec(train_per_room=2, test_per_room=1, seed=3)
+
+
+class Inspector(CloudMethod):
+    """Records every object handed to ``prepare``; predicts from the cloud size only."""
+
+    seen: list = []
+
+    def prepare(self, runs):
+        Inspector.seen.extend(runs)
+        return super().prepare(runs)
+
+    def fit(self, X, y):
+        self.sizes_ = {len(c): label for c, label in zip(X, y)}
+        return self
+
+    def predict(self, X):
+        return np.array([min(self.sizes_.items(), key=lambda kv: abs(kv[0] - len(c)))[1] for c in X])
+
+
+def test_the_runner_hands_methods_runs_only(tmp_path, monkeypatch):
+    load_or_generate(SPEC, cache_dir=tmp_path)
+    monkeypatch.setattr(runner, "load_method", lambda name: Inspector)
+    Inspector.seen = []
+    cell = Cell(spec=SPEC, method="inspector", params={}, variant="inspector", key=cell_key(SPEC, "inspector", {}))
+    _, rows = run_cell(cell, conditions(SPEC, None), str(tmp_path))
+    assert rows[0]["status"] == "ok", rows[0]["error"]
+    assert len(Inspector.seen) == SPEC.train_per_room * 10 + SPEC.test_per_room * 10
+    assert all(type(r) is Run for r in Inspector.seen)
+    assert [f.name for f in dataclasses.fields(Run)] == ["points", "poses_dr", "point_pose"]
+
+
+def test_the_workers_dataset_holds_no_true_poses_or_points(tmp_path):
+    full = load_or_generate(SPEC, cache_dir=tmp_path)
+    assert full.poses_true.size > 0  # the cache file has them (for `gslbench show` and checks)
+    seen = load_dataset(SPEC, str(tmp_path))
+    assert seen.points_true is None and seen.poses_true.size == 0
+    np.testing.assert_array_equal(seen.points, full.points)
