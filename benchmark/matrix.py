@@ -27,13 +27,14 @@ def canonical_json(value: Any) -> str:
 
 
 def cell_key(spec: DatasetSpec, method: str, params: dict[str, Any], options: DatasetOptions | None = None) -> str:
-    """16 hex digits of the sha256 of the cell's canonical JSON (the seed is inside the spec).
+    """16 hex digits of the sha256 of the cell's canonical JSON (the seed is inside the spec;
+    ``spec.key()`` brings in the room files' contents).
 
     ``options`` (unknown rooms, the digits dataset) enter the hash through
     :meth:`DatasetOptions.describe`; the default options leave the key as without them.
     """
     dataset = spec.to_dict() if options is None else options.describe(spec)
-    text = canonical_json({"dataset": dataset, "method": method, "params": params})
+    text = canonical_json({"dataset": dataset, "rooms": spec.key(), "method": method, "params": params})
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

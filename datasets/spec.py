@@ -139,8 +139,15 @@ class DatasetSpec:
         return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
 
     def key(self) -> str:
-        """A stable 16-hex-digit hash of the canonical spec."""
-        return hashlib.sha256(self.canonical_json().encode()).hexdigest()[:16]
+        """A stable 16-hex-digit hash of the canonical spec and of the room files' contents.
+
+        The rooms enter by content (:func:`datasets.rooms.rooms_digest`), so editing a room
+        file gives a new key: no stale cached dataset or finished cell is reused.
+        """
+        from datasets.rooms import rooms_digest  # rooms imports geometry; keep spec light to import
+
+        text = self.canonical_json() + rooms_digest(self.rooms)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def replace(self, **changes: Any) -> "DatasetSpec":
         """A copy with some fields changed (``dataclasses.replace``)."""

@@ -113,3 +113,16 @@ def test_find_room_by_path(tmp_path):
     path = _write(tmp_path, "mine.json", GOOD)
     room, room_set = find_room(str(path))
     assert room.name == "lab-3" and room_set == [room]
+
+
+def test_editing_a_room_file_changes_the_dataset_key(tmp_path):
+    from datasets.spec import DatasetSpec
+
+    room = {"name": "box", "boundary": [[0, 0], [5, 0], [5, 4], [0, 4]], "obstacles": []}
+    (tmp_path / "box.json").write_text(json.dumps(room))
+    spec = DatasetSpec(rooms=str(tmp_path))
+    before = spec.key()
+    assert spec.key() == before  # stable
+    room["obstacles"] = [[[1, 1], [2, 1], [2, 2], [1, 2]]]
+    (tmp_path / "box.json").write_text(json.dumps(room))
+    assert spec.key() != before

@@ -7,6 +7,7 @@ pillars (``obstacles``) inside it, in metres, fitting the paper's 16 m x 12.7 m 
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass, field
 from importlib import resources
@@ -64,6 +65,34 @@ class Room:
 
 
 # ---------------------------------------------------------------------------- loading
+def room_files(rooms: str | Path = "builtin") -> list[Any]:
+    """The room files of a room set in class (file-name) order: package resources or paths.
+
+    Raises
+    ------
+    InputError
+        The folder is missing or holds no ``*.json`` file.
+    """
+    if str(rooms) == "builtin":
+        folder = resources.files(__name__)
+        return sorted((f for f in folder.iterdir() if f.name.endswith(".json")), key=lambda f: f.name)
+    path = Path(rooms)
+    if not path.is_dir():
+        raise InputError(f"rooms = {str(rooms)!r}: not a folder; give \"builtin\" or a folder of room JSON files")
+    files = sorted(path.glob("*.json"))
+    if not files:
+        raise InputError(f"{path}: no *.json room files in this folder; add room files or use \"builtin\"")
+    return files
+
+
+def rooms_digest(rooms: str | Path = "builtin") -> str:
+    """sha256 of a room set's file names and contents: edited room files give a new dataset key."""
+    digest = hashlib.sha256()
+    for f in room_files(rooms):
+        digest.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
 def load_rooms(rooms: str | Path = "builtin") -> list[Room]:
     """Load a room set: ``"builtin"`` or a folder of ``*.json`` room files (file-name order).
 
@@ -73,17 +102,9 @@ def load_rooms(rooms: str | Path = "builtin") -> list[Room]:
         The folder is missing or empty, a file is invalid, or two rooms share a name.
     """
     if str(rooms) == "builtin":
-        folder = resources.files(__name__)
-        files = sorted((f for f in folder.iterdir() if f.name.endswith(".json")), key=lambda f: f.name)
-        loaded = [parse_room(f.read_text(encoding="utf-8"), f"builtin:{f.name}") for f in files]
+        loaded = [parse_room(f.read_text(encoding="utf-8"), f"builtin:{f.name}") for f in room_files(rooms)]
     else:
-        path = Path(rooms)
-        if not path.is_dir():
-            raise InputError(f"rooms = {str(rooms)!r}: not a folder; give \"builtin\" or a folder of room JSON files")
-        files = sorted(path.glob("*.json"))
-        if not files:
-            raise InputError(f"{path}: no *.json room files in this folder; add room files or use \"builtin\"")
-        loaded = [load_room_file(f) for f in files]
+        loaded = [load_room_file(f) for f in room_files(rooms)]
     seen: dict[str, str] = {}
     for room in loaded:
         if room.name in seen:
