@@ -16,7 +16,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from benchmark import paper_figures as paper
-from benchmark.report_data import AXIS_LABELS
+from benchmark.report_data import AXIS_LABELS, CORRUPTION_AXIS_NAMES
 from datasets.characters import SPACE_HEIGHT_M, SPACE_WIDTH_M
 
 _DPI = 100
@@ -95,7 +95,7 @@ def robustness_figure(path: Path, frame: pd.DataFrame, colors: dict[str, str]) -
         Output of :func:`benchmark.report_data.robustness`.
     """
     axes_present = [a for a in AXIS_LABELS if a in set(frame["axis"])]
-    fig = _figure(4.0 * len(axes_present), 4.0)
+    fig = _figure(max(4.0 * len(axes_present), 7.0), 4.0 if len(axes_present) > 1 else 4.6)
     panels = fig.subplots(1, len(axes_present), sharey=True, squeeze=False)[0]
     for ax, axis in zip(panels, axes_present):
         lines = list(frame[frame["axis"] == axis].groupby("variant", sort=False))
@@ -105,11 +105,12 @@ def robustness_figure(path: Path, frame: pd.DataFrame, colors: dict[str, str]) -
             ax.errorbar(g["x"] + dodge, g["accuracy_pct"], yerr=_err(g["accuracy_ci"]), marker="o", capsize=3,
                         color=colors.get(g["method"].iloc[0], "k"), label=variant)
         ax.set_xlabel(AXIS_LABELS[axis])
-        ax.set_title(f"test corruption: {axis}")
+        ax.set_title(f"test {'corruption' if axis in CORRUPTION_AXIS_NAMES else 'condition'}: {axis}")
     panels[0].set_ylabel("accuracy on the test sets (%)")
     panels[0].set_ylim(0, 102)
     handles, labels = panels[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4), fontsize=8)
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4 if len(axes_present) > 1 else 3),
+               fontsize=8)
     _save(fig, path)
 
 
