@@ -177,7 +177,7 @@ def _digits_finding(ctx: ReportContext) -> str:
     rfnn = best["rfnn"]
     parts = [f"Best RFNN: **{rfnn['variant']}**, {pct(rfnn['accuracy_pct'], rfnn['accuracy_ci'])} % with "
              f"{tables.count(rfnn['connections_min'], rfnn['connections_max'])} connections"]
-    for method, other in best.items():
+    for method, other in sorted(best.items(), key=lambda kv: kv[0] != "cnn"):  # the LeNet-style network first
         if method == "rfnn":
             continue
         diff, ci, n = _paired(ctx, rfnn, other)

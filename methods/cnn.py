@@ -26,9 +26,8 @@ exclude the bias links (the paper's "synapses"); LeCun's figure for a layer with
 
 from __future__ import annotations
 
-import contextlib
 import numbers
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 import torch
@@ -38,6 +37,8 @@ from torch.nn import functional as F
 
 from datasets.errors import InputError
 from methods.base import ImageMethod, Synapses
+from methods.param_checks import is_int
+from methods.torch_threads import one_torch_thread
 
 #: LeNet-5's input levels (LeCun et al. 1998): background and foreground pixels.
 BACKGROUND, FOREGROUND = -0.1, 1.175
@@ -139,11 +140,11 @@ class LeNetClassifier(ImageMethod):
         "full": (n_in, n_out).
         """
         maps = self.maps
-        if not isinstance(maps, (tuple, list)) or len(maps) != 2 or not all(_is_int(m) and m >= 1 for m in maps):
+        if not isinstance(maps, (tuple, list)) or len(maps) != 2 or not all(is_int(m) and m >= 1 for m in maps):
             raise InputError(f"maps = {maps!r}: must be two integers >= 1 (C1 and C3 feature maps)")
         for name, minimum in (("kernel", 1), ("hidden", 0), ("pad_to", 1), ("epochs", 0), ("batch_size", 1)):
             value = getattr(self, name)
-            if not _is_int(value) or value < minimum:
+            if not is_int(value) or value < minimum:
                 raise InputError(f"{name} = {value!r}: must be an integer >= {minimum}")
         for name in ("learning_rate", "weight_decay"):
             value = getattr(self, name)
@@ -223,7 +224,7 @@ class LeNetClassifier(ImageMethod):
         opt = torch.optim.Adam(self.network_.parameters(), lr=float(self.learning_rate), weight_decay=float(self.weight_decay))
         self.loss_curve_ = []
         self.network_.train()
-        with one_thread():
+        with one_torch_thread():
             self._train(x, target, opt, order_rng)
         self.network_.eval()
         self.image_shape_ = tuple(x_np.shape[1:])
@@ -245,12 +246,12 @@ class LeNetClassifier(ImageMethod):
 
     def decision_function(self, X: np.ndarray) -> np.ndarray:
         """Output units (logits) of shape (n_sets, n_classes)."""
-        with torch.no_grad(), one_thread():
+        with torch.no_grad(), one_torch_thread():
             return self.network_(self._inputs(X)).numpy()
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Softmax of the outputs, shape (n_sets, n_classes)."""
-        with torch.no_grad(), one_thread():
+        with torch.no_grad(), one_torch_thread():
             return torch.softmax(self.network_(self._inputs(X)), dim=1).numpy()
 
     def predict(self, X: np.ndarray) -> np.ndarray:
@@ -260,22 +261,6 @@ class LeNetClassifier(ImageMethod):
     def synapses(self) -> Synapses:
         """Connections and free parameters per layer, counted as LeCun counts them (module docstring)."""
         return count_synapses(self.plan_)
-
-
-@contextlib.contextmanager
-def one_thread() -> Iterator[None]:
-    """Run torch on one intra-op thread, then restore the caller's setting.
-
-    The network is tiny: on a busy 2-core machine two threads made a training step 10-60x
-    slower than one (5 ms vs 50-300 ms, 16 sets), and one thread also makes the float
-    reductions, hence the weights, independent of the machine's core count.
-    """
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(before)
 
 
 def count_synapses(plan: list[tuple[str, str, tuple[int, ...]]]) -> Synapses:
@@ -300,5 +285,3 @@ def count_synapses(plan: list[tuple[str, str, tuple[int, ...]]]) -> Synapses:
     )
 
 
-def _is_int(value: Any) -> bool:
-    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))

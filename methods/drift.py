@@ -42,6 +42,7 @@ from methods.base import Method
 from methods.drift_fields import Field, build_field, chain_search, rigid_search
 from methods.drift_global import CoarseBank, global_candidates
 from methods.drift_legs import Legs, apply_transforms, split_legs, thin_legs
+from methods.param_checks import is_number
 
 #: points of a run used by the rigid refinement of its global placements
 REFINE_POINTS = 200
@@ -170,13 +171,13 @@ class DriftMatchClassifier(Method):
         positive = ("cell_m", "bandwidth_m", "coarse_cell_m", "coarse_bandwidth_m", "rotation_step_deg", "turn_step_deg", "turn_prior_deg")
         for name in positive:
             value = getattr(self, name)
-            if not _is_number(value) or value <= 0:
+            if not is_number(value) or value <= 0:
                 raise InputError(f"{name} = {value!r}: must be a number > 0")
         for name in ("rotation_range_deg", "max_turn_error_deg", "map_margin_m"):
             value = getattr(self, name)
-            if not _is_number(value) or value < 0:
+            if not is_number(value) or value < 0:
                 raise InputError(f"{name} = {value!r}: must be a number >= 0")
-        if not _is_number(self.outlier_weight) or not 0 < self.outlier_weight < 1:
+        if not is_number(self.outlier_weight) or not 0 < self.outlier_weight < 1:
             raise InputError(f"outlier_weight = {self.outlier_weight!r}: must be a number in (0, 1)")
         for name, lo in (("candidates", 1), ("window_legs", 1), ("max_points", 1), ("map_passes", 0)):
             value = getattr(self, name)
@@ -321,5 +322,3 @@ def _legs(X: Any) -> list[Legs]:
     raise InputError("X: expected the output of DriftMatchClassifier.prepare (a list of Legs or a DriftFit); call prepare(runs) first")
 
 
-def _is_number(value: Any) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)

@@ -21,7 +21,6 @@ shift and score as a brute-force loop) but fast.
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -33,9 +32,15 @@ from sklearn.utils import check_random_state
 from datasets.dataset import Run
 from datasets.errors import InputError
 from methods.base import CloudMethod, Synapses
-from methods.fine_shift import candidate_rotations, candidate_shifts, fine_shift_search, shift_offsets
+from methods.fine_shift import (
+    candidate_rotations,
+    candidate_shifts,
+    fine_shift_search,
+    shift_offsets,
+)
 from methods.fine_shift_table import DistanceTable
 from methods.nearest_node import compiled_score
+from methods.param_checks import is_int, is_number
 
 INITS = ("random", "pca")
 
@@ -174,17 +179,17 @@ class KohonenClassifier(CloudMethod):
     def _checked_params(self) -> tuple[tuple[int, int], np.ndarray, np.ndarray]:
         """Map shape, candidate shifts and rotations from the params; InputError if invalid."""
         shape = self.map_shape
-        if not isinstance(shape, (tuple, list)) or len(shape) != 2 or not all(_is_int(v) and v >= 1 for v in shape):
+        if not isinstance(shape, (tuple, list)) or len(shape) != 2 or not all(is_int(v) and v >= 1 for v in shape):
             raise InputError(f"map_shape = {shape!r}: must be two integers >= 1 (rows, cols)")
         for name in ("sigma", "learning_rate", "shift_step_m"):
             value = getattr(self, name)
-            if not _is_number(value) or not value > 0:
+            if not is_number(value) or not value > 0:
                 raise InputError(f"{name} = {value!r}: must be a number > 0")
-        if not _is_number(self.shift_range_m) or not 0 <= self.shift_range_m < math.inf:
+        if not is_number(self.shift_range_m) or not 0 <= self.shift_range_m < math.inf:
             raise InputError(f"shift_range_m = {self.shift_range_m!r}: must be a number >= 0")
         for name, minimum in (("iterations", 1), ("min_wins", 1)):
             value = getattr(self, name)
-            if not _is_int(value) or value < minimum:
+            if not is_int(value) or value < minimum:
                 raise InputError(f"{name} = {value!r}: must be an integer >= {minimum}")
         if self.init not in INITS:
             raise InputError(f"init = {self.init!r}: choose one of {', '.join(INITS)}")
@@ -192,7 +197,7 @@ class KohonenClassifier(CloudMethod):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise InputError(f"{name} = {getattr(self, name)!r}: must be true or false")
         rot = self.shift_rotations_deg
-        if not isinstance(rot, (tuple, list)) or not all(_is_number(a) and -180 <= a <= 180 for a in rot):
+        if not isinstance(rot, (tuple, list)) or not all(is_number(a) and -180 <= a <= 180 for a in rot):
             raise InputError(f"shift_rotations_deg = {rot!r}: must be a list of angles in [-180, 180] degrees")
         shifts = candidate_shifts(float(self.shift_range_m), float(self.shift_step_m))
         if len(shifts) > MAX_SHIFTS:
@@ -333,9 +338,3 @@ def _clouds(X: Any) -> list[np.ndarray]:
     return clouds
 
 
-def _is_int(value: Any) -> bool:
-    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))

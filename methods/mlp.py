@@ -16,6 +16,7 @@ from threadpoolctl import threadpool_limits
 
 from datasets.errors import InputError
 from methods.base import ImageMethod, Synapses
+from methods.param_checks import is_int
 
 ACTIVATIONS = ("relu", "tanh", "logistic")
 SOLVERS = ("adam", "lbfgs", "sgd")
@@ -78,8 +79,8 @@ class MLPClassifier(ImageMethod):
 
     def _hidden(self) -> tuple[int, ...]:
         """Hidden layer sizes from the params (every param checked); InputError if invalid."""
-        sizes = (self.hidden_layer_sizes,) if _is_int(self.hidden_layer_sizes) else self.hidden_layer_sizes
-        if not isinstance(sizes, (tuple, list)) or not 1 <= len(sizes) <= 2 or not all(_is_int(s) and s >= 1 for s in sizes):
+        sizes = (self.hidden_layer_sizes,) if is_int(self.hidden_layer_sizes) else self.hidden_layer_sizes
+        if not isinstance(sizes, (tuple, list)) or not 1 <= len(sizes) <= 2 or not all(is_int(s) and s >= 1 for s in sizes):
             raise InputError(f"hidden_layer_sizes = {self.hidden_layer_sizes!r}: must be one or two integers >= 1")
         for name, value, choices in (("activation", self.activation, ACTIVATIONS), ("solver", self.solver, SOLVERS)):
             if value not in choices:
@@ -88,7 +89,7 @@ class MLPClassifier(ImageMethod):
             value = getattr(self, name)
             if not isinstance(value, numbers.Real) or isinstance(value, bool) or not value >= 0:
                 raise InputError(f"{name} = {value!r}: must be a number >= 0")
-        if not _is_int(self.max_iter) or self.max_iter < 1:
+        if not is_int(self.max_iter) or self.max_iter < 1:
             raise InputError(f"max_iter = {self.max_iter!r}: must be an integer >= 1")
         return tuple(int(s) for s in sizes)
 
@@ -147,5 +148,3 @@ def _flat(X: Any) -> np.ndarray:
     return x.reshape(len(x), -1)
 
 
-def _is_int(value: Any) -> bool:
-    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))

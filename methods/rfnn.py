@@ -9,8 +9,7 @@ rates (delta-bar-delta). Modern options, off by default: Rprop or Adam, cross-en
 
 from __future__ import annotations
 
-from contextlib import contextmanager
-from typing import Any, Iterator, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 import torch
@@ -20,7 +19,9 @@ from sklearn.utils.validation import check_is_fitted
 from datasets.errors import InputError
 from methods.adaptive_lr import DeltaBarDelta, check_settings
 from methods.base import ImageMethod, Synapses
+from methods.param_checks import is_int, is_number
 from methods.rfnn_network import ACTIVATIONS, RFNN, Region, output_loss
+from methods.torch_threads import one_torch_thread
 
 OPTIMIZERS = ("delta_bar_delta", "rprop", "adam")
 LOSSES = ("squared", "cross_entropy")
@@ -189,9 +190,9 @@ class RFNNClassifier(ImageMethod):
         if not isinstance(raw, (tuple, list)) or not raw:
             raise InputError(f"regions = {self.regions!r}: must be None or a tuple of (row0, col0, n_rows, n_cols)")
         regions = [_region(r, i, image_shape, patch) for i, r in enumerate(raw)]
-        features = [self.features] * len(regions) if _is_int(self.features) else self.features
+        features = [self.features] * len(regions) if is_int(self.features) else self.features
         if (not isinstance(features, (tuple, list)) or len(features) != len(regions)
-                or not all(_is_int(n) and n >= 1 for n in features)):
+                or not all(is_int(n) and n >= 1 for n in features)):
             raise InputError(f"features = {self.features!r}: must be an integer >= 1 "
                              f"or one per region ({len(regions)})")
         if self.activation not in ACTIVATIONS:
@@ -203,20 +204,20 @@ class RFNNClassifier(ImageMethod):
         for name, value, choices in (("loss", self.loss, LOSSES), ("optimizer", self.optimizer, OPTIMIZERS)):
             if value not in choices:
                 raise InputError(f"{name} = {value!r}: choose one of {', '.join(choices)}")
-        if not _is_number(self.learning_rate) or self.learning_rate <= 0:
+        if not is_number(self.learning_rate) or self.learning_rate <= 0:
             raise InputError(f"learning_rate = {self.learning_rate!r}: must be a number > 0 (paper: 0.002-0.004)")
         targets = self.targets
-        if (not isinstance(targets, (tuple, list)) or len(targets) != 2 or not all(_is_number(t) for t in targets)
+        if (not isinstance(targets, (tuple, list)) or len(targets) != 2 or not all(is_number(t) for t in targets)
                 or not 0 <= targets[0] < targets[1] <= 1):
             raise InputError(f"targets = {targets!r}: must be (low, high) with 0 <= low < high <= 1, e.g. (0.1, 0.9)")
         if self.optimizer == "delta_bar_delta":
             check_settings(self.learning_rate, self.kappa, self.phi, self.theta)
-        if not _is_int(self.max_epochs) or self.max_epochs < 0:
+        if not is_int(self.max_epochs) or self.max_epochs < 0:
             raise InputError(f"max_epochs = {self.max_epochs!r}: must be an integer >= 0")
         for name, value in (("target_error", self.target_error), ("target_accuracy", self.target_accuracy)):
-            if value is not None and (not _is_number(value) or not 0 <= value <= 1):
+            if value is not None and (not is_number(value) or not 0 <= value <= 1):
                 raise InputError(f"{name} = {value!r}: must be None or a number in [0, 1]")
-        if self.patience is not None and (not _is_int(self.patience) or self.patience < 1):
+        if self.patience is not None and (not is_int(self.patience) or self.patience < 1):
             raise InputError(f"patience = {self.patience!r}: must be None or an integer >= 1")
 
     # ------------------------------------------------------------------ fit
@@ -244,7 +245,7 @@ class RFNNClassifier(ImageMethod):
         low, high = self.targets
         target = torch.full((len(x), len(self.classes_)), float(low))
         target[torch.arange(len(x)), torch.as_tensor(index)] = float(high)
-        with _one_torch_thread():
+        with one_torch_thread():
             self._train(torch.as_tensor(x), target, torch.as_tensor(index))
         return self
 
@@ -311,7 +312,7 @@ class RFNNClassifier(ImageMethod):
         Continue training with ``set_params(warm_start=True).fit(X, y)``.
         """
         self._check_region(region)
-        if not _is_int(n) or n < 1:
+        if not is_int(n) or n < 1:
             raise InputError(f"n = {n!r}: must be an integer >= 1")
         kept = range(self.network_.features[region])
         self.network_.resize_region(region, kept, int(n), self.generator_, self.optimizer_)
@@ -321,8 +322,8 @@ class RFNNClassifier(ImageMethod):
         """Remove features (by index within the region) from the fitted network; the rest is kept exactly."""
         self._check_region(region)
         n = self.network_.features[region]
-        drop = {feature} if _is_int(feature) else set(feature)
-        if not drop or not all(_is_int(f) and 0 <= f < n for f in drop) or len(drop) >= n:
+        drop = {feature} if is_int(feature) else set(feature)
+        if not drop or not all(is_int(f) and 0 <= f < n for f in drop) or len(drop) >= n:
             raise InputError(f"feature = {feature!r}: must name features 0..{n - 1} of region {region}, "
                              "leaving at least one")
         self.network_.resize_region(region, [f for f in range(n) if f not in drop], 0, self.generator_, self.optimizer_)
@@ -331,7 +332,7 @@ class RFNNClassifier(ImageMethod):
     def _check_region(self, region: int) -> None:
         if not hasattr(self, "network_"):
             raise InputError("the RFNN is not fitted; call fit before adding or pruning features")
-        if not _is_int(region) or not 0 <= region < len(self.network_.regions):
+        if not is_int(region) or not 0 <= region < len(self.network_.regions):
             raise InputError(f"region = {region!r}: must be 0..{len(self.network_.regions) - 1}")
 
     @property
@@ -346,7 +347,7 @@ class RFNNClassifier(ImageMethod):
         x = _images(X)
         if tuple(x.shape[1:]) != self.image_shape_:
             raise InputError(f"X images of shape {tuple(x.shape[1:])}: the network was fitted on {self.image_shape_}")
-        with torch.no_grad(), _one_torch_thread():
+        with torch.no_grad(), one_torch_thread():
             return torch.sigmoid(self.network_(torch.as_tensor(x))).double().numpy()
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
@@ -374,32 +375,9 @@ class RFNNClassifier(ImageMethod):
         )
 
 
-@contextmanager
-def _one_torch_thread() -> Iterator[None]:
-    """Run torch on one thread, then restore the caller's setting.
-
-    The RFNN's full-batch tensors are small (160 x 29 x 29); a second intra-op thread gains
-    little and, on cores shared with other workers, made epochs 5-10 times slower.
-    """
-    previous = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(previous)
-
-
-def _is_int(value: Any) -> bool:
-    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-
-
 def _region(r: Any, i: int, image_shape: tuple[int, int], patch: tuple[int, int]) -> Region:
     """Validate the i-th (row0, col0, n_rows, n_cols) rectangle of ``regions``."""
-    if not isinstance(r, (tuple, list)) or len(r) != 4 or not all(_is_int(v) for v in r):
+    if not isinstance(r, (tuple, list)) or len(r) != 4 or not all(is_int(v) for v in r):
         raise InputError(f"regions[{i}] = {r!r}: must be four integers (row0, col0, n_rows, n_cols)")
     region = Region(*(int(v) for v in r))
     if (region.row0 < 0 or region.col0 < 0 or region.row0 + region.n_rows > image_shape[0]
@@ -411,8 +389,8 @@ def _region(r: Any, i: int, image_shape: tuple[int, int], patch: tuple[int, int]
 
 
 def _pair(value: Any, name: str, minimum: int) -> tuple[int, int]:
-    pair = (value, value) if _is_int(value) else value
-    if not isinstance(pair, (tuple, list)) or len(pair) != 2 or not all(_is_int(v) and v >= minimum for v in pair):
+    pair = (value, value) if is_int(value) else value
+    if not isinstance(pair, (tuple, list)) or len(pair) != 2 or not all(is_int(v) and v >= minimum for v in pair):
         raise InputError(f"{name} = {value!r}: must be an integer >= {minimum} or a pair (rows, cols)")
     return int(pair[0]), int(pair[1])
 
