@@ -195,14 +195,17 @@ def load_config(path: str | Path) -> BenchmarkConfig:
     return parse_config(table, path=path, text=text)
 
 
-def parse_config(table: Mapping[str, Any], path: Path, text: str = "") -> BenchmarkConfig:
-    """Validate an already-parsed TOML table (see :func:`load_config`)."""
-    where = str(path)
-    _reject_unknown(table, TOP_LEVEL_KEYS, where, "top-level")
-    title = _string(table.get("title", ""), f"{where}: title")
-    description = _string(table.get("description", ""), f"{where}: description")
+def parse_dataset_table(dataset_table: Any, path: Path) -> tuple[DatasetSpec, tuple[int, ...], DatasetOptions]:
+    """Validate a config's ``[dataset]`` table: the spec (rooms folder resolved), seeds, options.
 
-    dataset_table = table.get("dataset", {})
+    Shared by ``gslbench run`` and ``gslbench generate``.
+
+    Raises
+    ------
+    InputError
+        One line naming ``path``, the key, the reason and the fix.
+    """
+    where = str(path)
     if not isinstance(dataset_table, Mapping):
         raise InputError(f"{where}: [dataset] must be a table")
     spec_table, _ = split_dataset_table(dataset_table)
@@ -210,6 +213,17 @@ def parse_config(table: Mapping[str, Any], path: Path, text: str = "") -> Benchm
     spec = resolve_rooms(spec, path, where)
     options = parse_options(dataset_table, spec, f"{where}: [dataset]")
     seeds = _seeds(dataset_table, spec.seed, where)
+    return spec, seeds, options
+
+
+def parse_config(table: Mapping[str, Any], path: Path, text: str = "") -> BenchmarkConfig:
+    """Validate an already-parsed TOML table (see :func:`load_config`)."""
+    where = str(path)
+    _reject_unknown(table, TOP_LEVEL_KEYS, where, "top-level")
+    title = _string(table.get("title", ""), f"{where}: title")
+    description = _string(table.get("description", ""), f"{where}: description")
+
+    spec, seeds, options = parse_dataset_table(table.get("dataset", {}), path)
 
     raw_methods = table.get("method")
     if raw_methods is None:
@@ -331,6 +345,10 @@ def _robustness(table: Any, where: str) -> Robustness:
                     raise InputError(f"{where}.{axis} = {v!r}: must be a number in [{lo:g}, {hi:g}]")
             else:  # the same ranges as the dataset's corruption (§2.2.1-2.2.2)
                 Corruption(**{axis: v}).validate(where)
+        labels = [f"{float(v):g}" for v in values]  # the condition names (runner.conditions)
+        if len(set(labels)) != len(labels):
+            raise InputError(f"{where}.{axis} = {values!r}: repeats a value (conditions are named "
+                             f"by {', '.join(labels)}); list each value once")
         axes[axis] = tuple(float(v) for v in values)
     return Robustness(**axes)
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from tabulate import tabulate
 
-from benchmark.config import resolve_rooms
+from benchmark.config import parse_dataset_table
 from datasets.characters import digitize, gross_shift
 from datasets.dataset import Dataset
 from datasets.errors import InputError
@@ -19,24 +19,27 @@ from datasets.spec import DatasetSpec
 def read_dataset_spec(config: Path | None) -> DatasetSpec:
     """The spec of a benchmark config's ``[dataset]`` table (the paper's protocol without one).
 
+    All keys are optional; with ``seeds = [...]`` the first seed is generated.
+
     Raises
     ------
     InputError
-        The file cannot be read or parsed, or the table is invalid.
+        The file cannot be read or parsed, the table is invalid, or it describes the
+        handwritten-digits dataset (which is loaded, not generated).
     """
     if config is None:
         return DatasetSpec()
     try:
         data = tomllib.loads(Path(config).read_text(encoding="utf-8"))
     except OSError as exc:
-        raise InputError(f"{config}: cannot read the config ({exc.strerror}); check the path") from None
+        raise InputError(f"{config}: cannot read the config ({exc.strerror or exc}); give an existing TOML file") from None
     except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{config}: not valid TOML ({exc}); fix the syntax") from None
-    table = data.get("dataset", {})
-    if not isinstance(table, dict):
-        raise InputError(f"{config}: [dataset] must be a table")
-    where = f"{config}: [dataset]"
-    return resolve_rooms(DatasetSpec.from_mapping(table, where=where), Path(config), str(config))
+        raise InputError(f"{config}: not valid TOML ({exc})") from None
+    spec, seeds, options = parse_dataset_table(data.get("dataset", {}), Path(config))
+    if options.kind == "digits":
+        raise InputError(f'{config}: [dataset].kind = "digits": the digits are loaded, not simulated; '
+                         "`gslbench generate` needs a rooms dataset")
+    return spec.replace(seed=seeds[0])
 
 
 def misplacement(dataset: Dataset, indices: np.ndarray) -> np.ndarray:

@@ -126,3 +126,13 @@ def test_missing_config_file(tmp_path, capsys):
 def test_load_config_raises_input_error(tmp_path):
     with pytest.raises(InputError, match="seeds"):
         load_config(write(tmp_path, GOOD.replace("seeds = [3, 1]", "seeds = [1, 1]")))
+
+
+def test_a_repeated_robustness_value_is_refused(tmp_path):
+    from benchmark.config import load_config
+    from datasets.errors import InputError
+
+    path = tmp_path / "c.toml"
+    path.write_text('[[method]]\nname = "mlp"\n[robustness]\nsonar = [0.3, 0.3000001]\n')
+    with pytest.raises(InputError, match=r"robustness\]\.sonar.*repeats a value"):
+        load_config(path)

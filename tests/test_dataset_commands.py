@@ -77,3 +77,11 @@ def test_show_command_draws_png(tmp_path, capsys):
 def test_show_unknown_room_is_bad_input(tmp_path, capsys):
     assert main(["show", "kitchen", "--out", str(tmp_path / "never.png")]) == 2
     assert "kitchen" in capsys.readouterr().err
+
+
+def test_generate_takes_the_configs_first_seed_and_ignores_harness_keys(tmp_path):
+    config = tmp_path / "c.toml"
+    config.write_text('[dataset]\nseeds = [3, 4]\ntrain_per_room = 1\ntest_per_room = 1\nunknown_rooms = ["storage"]\n')
+    out = tmp_path / "d.npz"
+    assert main(["generate", str(config), "--out", str(out)]) == 0
+    assert Dataset.load_npz(out).spec_dict()["seed"] == 3
