@@ -29,6 +29,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 
 from datasets.characters import IMAGE_SHAPE, gross_shift, room_character
 from datasets.dataset import Run
+from datasets.errors import InputError
 
 ENTRY_POINT_GROUP = "gslbench.methods"
 
@@ -78,9 +79,22 @@ class Method(ClassifierMixin, BaseEstimator):
         """Connections and free parameters of the fitted method, or ``None`` if unknown."""
         return None
 
+    def check_params(self) -> None:
+        """Raise :class:`~datasets.errors.InputError` if the stored parameters cannot run.
+
+        The default checks nothing; built-in methods check on the paper's 29 x 29 character.
+        """
+
     @classmethod
     def invalid_reason(cls, params: dict[str, Any]) -> str | None:
-        """Why a cell with these params cannot run (the harness then skips it), or ``None``."""
+        """Why a cell with these params cannot run (the harness then skips it), or ``None``.
+
+        Builds the estimator and calls :meth:`check_params`; a subclass overrides only that.
+        """
+        try:
+            cls(**params).check_params()
+        except (InputError, TypeError) as exc:
+            return str(exc)
         return None
 
 

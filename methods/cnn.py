@@ -124,14 +124,9 @@ class LeNetClassifier(ImageMethod):
         self.random_state = random_state
 
     # ------------------------------------------------------------------ architecture
-    @classmethod
-    def invalid_reason(cls, params: dict[str, Any]) -> str | None:
-        """Why these params cannot build a network (checked on the paper's 29 x 29 image), or None."""
-        try:
-            cls(**params)._plan((29, 29), 10)
-        except (InputError, TypeError) as exc:
-            return str(exc)
-        return None
+    def check_params(self) -> None:
+        """Raise InputError if these params cannot build a network (on the paper's 29 x 29 image)."""
+        self._plan((29, 29), 10)
 
     def _plan(self, image_shape: tuple[int, int], n_classes: int) -> list[tuple[str, str, tuple[int, ...]]]:
         """Layers as (name, kind, sizes) with their unit counts; InputError if the params do not fit.

@@ -158,14 +158,9 @@ class DriftMatchClassifier(Method):
         self.map_margin_m = map_margin_m
 
     # ------------------------------------------------------------------ validation
-    @classmethod
-    def invalid_reason(cls, params: dict[str, Any]) -> str | None:
-        """Why these params cannot run, or None."""
-        try:
-            cls(**params)._check()
-        except (InputError, TypeError) as exc:
-            return str(exc)
-        return None
+    def check_params(self) -> None:
+        """Raise InputError if these params cannot run."""
+        self._check()
 
     def _check(self) -> None:
         positive = ("cell_m", "bandwidth_m", "coarse_cell_m", "coarse_bandwidth_m", "rotation_step_deg", "turn_step_deg", "turn_prior_deg")

@@ -167,14 +167,9 @@ class KohonenClassifier(CloudMethod):
         self.random_state = random_state
 
     # ------------------------------------------------------------------ validation
-    @classmethod
-    def invalid_reason(cls, params: dict[str, Any]) -> str | None:
-        """Why these params cannot run, or None."""
-        try:
-            cls(**params)._checked_params()
-        except (InputError, TypeError) as exc:
-            return str(exc)
-        return None
+    def check_params(self) -> None:
+        """Raise InputError if these params cannot run."""
+        self._checked_params()
 
     def _checked_params(self) -> tuple[tuple[int, int], np.ndarray, np.ndarray]:
         """Map shape, candidate shifts and rotations from the params; InputError if invalid."""

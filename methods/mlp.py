@@ -68,14 +68,9 @@ class MLPClassifier(ImageMethod):
         self.max_iter = max_iter
         self.random_state = random_state
 
-    @classmethod
-    def invalid_reason(cls, params: dict[str, Any]) -> str | None:
-        """Why these params cannot build a network, or None."""
-        try:
-            cls(**params)._hidden()
-        except (InputError, TypeError) as exc:
-            return str(exc)
-        return None
+    def check_params(self) -> None:
+        """Raise InputError if these params cannot build a network."""
+        self._hidden()
 
     def _hidden(self) -> tuple[int, ...]:
         """Hidden layer sizes from the params (every param checked); InputError if invalid."""

@@ -165,16 +165,10 @@ class RFNNClassifier(ImageMethod):
         self.random_state = random_state
 
     # ------------------------------------------------------------------ validation
-    @classmethod
-    def invalid_reason(cls, params: dict[str, Any]) -> str | None:
-        """Why these params cannot build a network (checked on the paper's 29 x 29 image), or None."""
-        try:
-            method = cls(**params)
-            method._architecture((29, 29))
-            method._check_training_params()
-        except (InputError, TypeError) as exc:
-            return str(exc)
-        return None
+    def check_params(self) -> None:
+        """Raise InputError if these params cannot build a network (on the paper's 29 x 29 image)."""
+        self._architecture((29, 29))
+        self._check_training_params()
 
     def _architecture(
         self, image_shape: tuple[int, int]
