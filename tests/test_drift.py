@@ -155,16 +155,31 @@ def test_full_rotation_search_is_exactly_rotation_invariant(small_dataset):
     assert np.allclose(moved_scores, scores, atol=1e-6)
 
 
-def test_never_touches_true_poses(small_dataset):
+def test_never_touches_true_poses(small_spec, small_dataset, tmp_path, monkeypatch):
+    """Through the whole harness path (cache file -> runner -> method): scrambling the true poses
+    and points in the dataset file changes no prediction and no score."""
+    import benchmark.runner as runner
+    from benchmark.matrix import Cell, cell_key
+
     rng = np.random.default_rng(0)
-    scrambled = dataclasses.replace(small_dataset, poses_true=rng.normal(size=small_dataset.poses_true.shape))
-    preds = []
-    for ds in (small_dataset, scrambled):
-        train = ds.indices("train")[::2]
-        m = DriftMatchClassifier().fit(DriftMatchClassifier().prepare([ds.run(int(i)) for i in train]), ds.labels[train])
-        X = m.prepare(ds.runs("test")[::2])
-        preds.append((m.predict(X), m.decision_function(X)))
-    assert np.array_equal(preds[0][0], preds[1][0]) and np.array_equal(preds[0][1], preds[1][1])
+    scrambled = dataclasses.replace(
+        small_dataset,
+        poses_true=rng.normal(size=small_dataset.poses_true.shape),
+        points_true=None if small_dataset.points_true is None else rng.normal(size=small_dataset.points_true.shape),
+    )
+    cell = Cell(spec=small_spec, method="driftmatch", params={}, variant="driftmatch",
+                key=cell_key(small_spec, "driftmatch", {}))
+    rows = []
+    for name, data in (("true", small_dataset), ("scrambled", scrambled)):
+        folder = tmp_path / name
+        folder.mkdir()
+        data.save_npz(runner.cache_path(small_spec, folder))
+        monkeypatch.setattr(runner, "_memo", type(runner._memo)())  # no dataset carried over between the runs
+        _, (row,) = runner.run_cell(cell, runner.conditions(small_spec, None), str(folder))
+        assert row["status"] == "ok", row["error"]
+        rows.append(row)
+    assert rows[0]["y_pred"] == rows[1]["y_pred"]
+    assert rows[0]["accuracy"] == rows[1]["accuracy"] > 0.5
 
 
 def test_decision_function_is_per_room_and_predict_is_its_argmax(fitted, small_dataset):
