@@ -6,11 +6,11 @@ train corruption 5 % / 9 deg / 5 %, test 15 % / 18 deg / 10 %), one dataset per 
 1. *one axis at a time*: every paper method (and the drift-robust one) tested with no test
    corruption, with only the sonar, only the rotation or only the translation corruption at the
    paper's largest test level, and with all three (the paper's condition); the training sets
-   stay the same (paired draws, :mod:`datasets.corruption`);
-2. *ideas*: variants of :class:`methods.drift.DriftMatchClassifier`, each switching one idea
+   stay the same (paired draws, :mod:`gslbench.datasets.simulator.corruption`);
+2. *ideas*: variants of :class:`gslbench.methods.drift.classifier.DriftMatchClassifier`, each switching one idea
    on, at the paper's condition and beyond it (twice the rotation corruption), with their cost.
 
-Run: ``python -m benchmark.drift_study [--seeds 0 1 2 3 4] [--methods mlp,cnn,rfnn,kohonen]``.
+Run: ``python -m gslbench.benchmark.drift_study [--seeds 0 1 2 3 4] [--methods mlp,cnn,rfnn,kohonen]``.
 """
 
 from __future__ import annotations
@@ -22,9 +22,9 @@ from typing import Any, Sequence
 import numpy as np
 from tabulate import tabulate
 
-from datasets.generate import load_or_generate
-from datasets.spec import Corruption, DatasetSpec
-from methods.base import load_method
+from gslbench.datasets.simulator.generate import load_or_generate
+from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
+from gslbench.methods.base import load_method
 
 #: test conditions of the one-axis table: (name, corruption)
 AXES = (

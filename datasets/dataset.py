@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from datasets.errors import InputError
+from gslbench.datasets.errors import InputError
 
 
 @dataclass(frozen=True)

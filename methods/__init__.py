@@ -1,1 +1,1 @@
-"""gslbench methods: the plugin interface (``methods.base``) and one module per built-in method."""
+"""gslbench methods: the plugin interface (``gslbench.methods.base``) and the built-in methods."""

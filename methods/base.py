@@ -1,6 +1,6 @@
 """The method plugin interface and the entry-point registry (DESIGN.md, "Method interface").
 
-A method sees what the robot knows (a :class:`datasets.dataset.Run` per data set: the mapped
+A method sees what the robot knows (a :class:`gslbench.datasets.dataset.Run` per data set: the mapped
 points and the dead-reckoned pose of the firing behind each point), never the true poses.
 The harness drives every method through the same timed phases:
 
@@ -27,9 +27,9 @@ from typing import Any, Sequence
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
 
-from datasets.characters import IMAGE_SHAPE, gross_shift, room_character
-from datasets.dataset import Run
-from datasets.errors import InputError
+from gslbench.datasets.characters import IMAGE_SHAPE, gross_shift, room_character
+from gslbench.datasets.dataset import Run
+from gslbench.datasets.errors import InputError
 
 ENTRY_POINT_GROUP = "gslbench.methods"
 
@@ -80,7 +80,7 @@ class Method(ClassifierMixin, BaseEstimator):
         return None
 
     def check_params(self) -> None:
-        """Raise :class:`~datasets.errors.InputError` if the stored parameters cannot run.
+        """Raise :class:`~gslbench.datasets.errors.InputError` if the stored parameters cannot run.
 
         The default checks nothing; built-in methods check on the paper's 29 x 29 character.
         """

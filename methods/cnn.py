@@ -35,10 +35,10 @@ from sklearn.utils import check_random_state
 from torch import nn
 from torch.nn import functional as F
 
-from datasets.errors import InputError
-from methods.base import ImageMethod, Synapses
-from methods.param_checks import is_int
-from methods.torch_threads import one_torch_thread
+from gslbench.datasets.errors import InputError
+from gslbench.methods.base import ImageMethod, Synapses
+from gslbench.methods.param_checks import is_int
+from gslbench.methods.torch_threads import one_torch_thread
 
 #: LeNet-5's input levels (LeCun et al. 1998): background and foreground pixels.
 BACKGROUND, FOREGROUND = -0.1, 1.175

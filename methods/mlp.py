@@ -14,9 +14,9 @@ import numpy as np
 from sklearn.neural_network import MLPClassifier as SklearnMLP
 from threadpoolctl import threadpool_limits
 
-from datasets.errors import InputError
-from methods.base import ImageMethod, Synapses
-from methods.param_checks import is_int
+from gslbench.datasets.errors import InputError
+from gslbench.methods.base import ImageMethod, Synapses
+from gslbench.methods.param_checks import is_int
 
 ACTIVATIONS = ("relu", "tanh", "logistic")
 SOLVERS = ("adam", "lbfgs", "sgd")

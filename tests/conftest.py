@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from datasets.dataset import Dataset
-from datasets.generate import generate
-from datasets.spec import DatasetSpec
+from gslbench.datasets.dataset import Dataset
+from gslbench.datasets.simulator.generate import generate
+from gslbench.datasets.simulator.spec import DatasetSpec
 
 
 @pytest.fixture(scope="session")

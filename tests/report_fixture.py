@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmark.schema import RESULT_COLUMNS, RUN_COLUMNS
+from gslbench.benchmark.harness.schema import RESULT_COLUMNS, RUN_COLUMNS
 
 ROOMS = [f"room-{i}" for i in range(10)]
 TEST_PER_ROOM = 18

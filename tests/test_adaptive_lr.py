@@ -1,12 +1,12 @@
-"""The greedy delta-bar-delta rule of ``methods.adaptive_lr`` (paper §4.2; Jacobs 1988)."""
+"""The greedy delta-bar-delta rule of ``gslbench.methods.rfnn.adaptive_lr`` (paper §4.2; Jacobs 1988)."""
 
 from __future__ import annotations
 
 import pytest
 import torch
 
-from datasets.errors import InputError
-from methods.adaptive_lr import DeltaBarDelta
+from gslbench.datasets.errors import InputError
+from gslbench.methods.rfnn.adaptive_lr import DeltaBarDelta
 
 
 def _step(opt: DeltaBarDelta, p: torch.Tensor, grad: list[float]) -> None:

@@ -1,4 +1,4 @@
-"""The plugin interface and entry-point registry of ``methods.base``."""
+"""The plugin interface and entry-point registry of ``gslbench.methods.base``."""
 
 from __future__ import annotations
 
@@ -9,18 +9,18 @@ from importlib.metadata import EntryPoint
 import numpy as np
 import pytest
 
-import methods.base as base
-from benchmark.cli import main
-from datasets.characters import room_character
-from datasets.dataset import Run
-from methods.base import CloudMethod, ImageMethod, Synapses, load_all_methods, load_method, method_parameters
-from methods.rfnn import RFNNClassifier
+import gslbench.methods.base as base
+from gslbench.benchmark.cli.main import main
+from gslbench.datasets.characters import room_character
+from gslbench.datasets.dataset import Run
+from gslbench.methods.base import CloudMethod, ImageMethod, Synapses, load_all_methods, load_method, method_parameters
+from gslbench.methods.rfnn.classifier import RFNNClassifier
 
 BUILTIN = {"rfnn", "kohonen", "mlp", "cnn"}
 
 
 def _fake_registry(monkeypatch, **values: str) -> None:
-    """Make ``methods.base`` see only these entry points (name -> "module:attr")."""
+    """Make ``gslbench.methods.base`` see only these entry points (name -> "module:attr")."""
     eps = [EntryPoint(name=n, value=v, group=base.ENTRY_POINT_GROUP) for n, v in values.items()]
     monkeypatch.setattr(base, "entry_points", lambda group: [ep for ep in eps if ep.group == group])
 
@@ -33,7 +33,7 @@ def test_registry_lists_the_builtin_methods_lazily():
     eps = base.method_entry_points()
     assert BUILTIN <= set(eps)
     assert list(eps) == sorted(eps)
-    assert eps["rfnn"].value == "methods.rfnn:RFNNClassifier"
+    assert eps["rfnn"].value == "gslbench.methods.rfnn:RFNNClassifier"
     assert load_method("rfnn") is RFNNClassifier
 
 
@@ -43,8 +43,8 @@ def test_unknown_method_names_the_registered_ones():
 
 
 def test_broken_plugin_warns_by_name_and_the_others_load(monkeypatch):
-    _fake_registry(monkeypatch, rfnn="methods.rfnn:RFNNClassifier", broken="gslbench_no_such_module:Thing",
-                   typo="methods.rfnn:NoSuchClass")
+    _fake_registry(monkeypatch, rfnn="gslbench.methods.rfnn:RFNNClassifier", broken="gslbench_no_such_module:Thing",
+                   typo="gslbench.methods.rfnn:NoSuchClass")
     with pytest.warns(UserWarning) as record:
         loaded = load_all_methods()
     assert loaded == {"rfnn": RFNNClassifier}
@@ -92,13 +92,13 @@ def test_a_method_without_size_reports_unknown():
 
 
 def test_gslbench_methods_lists_each_method_with_parameters(monkeypatch, capsys):
-    _fake_registry(monkeypatch, rfnn="methods.rfnn:RFNNClassifier", broken="gslbench_no_such_module:Thing")
+    _fake_registry(monkeypatch, rfnn="gslbench.methods.rfnn:RFNNClassifier", broken="gslbench_no_such_module:Thing")
     with warnings.catch_warnings(record=True):
         warnings.simplefilter("always")
         assert main(["methods"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 1
     name, rest = lines[0].split(maxsplit=1)
-    assert name == "rfnn" and "methods.rfnn.RFNNClassifier" in rest
+    assert name == "rfnn" and "gslbench.methods.rfnn.classifier.RFNNClassifier" in rest
     for param, default in method_parameters(RFNNClassifier).items():
         assert f"{param}={default!r}" in rest

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from datasets.characters import IMAGE_SHAPE, SPACE_HEIGHT_M, SPACE_WIDTH_M, digitize, gross_shift, room_character
+from gslbench.datasets.characters import IMAGE_SHAPE, SPACE_HEIGHT_M, SPACE_WIDTH_M, digitize, gross_shift, room_character
 
 PX_W = SPACE_WIDTH_M / IMAGE_SHAPE[1]
 PX_H = SPACE_HEIGHT_M / IMAGE_SHAPE[0]

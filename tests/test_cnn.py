@@ -1,4 +1,4 @@
-"""The LeNet-style CNN baseline (``methods.cnn``): LeCun's counts by hand, learning, determinism."""
+"""The LeNet-style CNN baseline (``gslbench.methods.cnn``): LeCun's counts by hand, learning, determinism."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import torch
 from sklearn.base import clone
 from sklearn.model_selection import cross_val_score
 
-from datasets.errors import InputError
-from methods.base import load_method
-from methods.cnn import LeNetClassifier
+from gslbench.datasets.errors import InputError
+from gslbench.methods.base import load_method
+from gslbench.methods.cnn import LeNetClassifier
 
 
 @pytest.fixture(scope="module")

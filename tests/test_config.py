@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from benchmark.cli import main
-from benchmark.config import load_config
-from datasets.errors import InputError
+from gslbench.benchmark.cli.main import main
+from gslbench.benchmark.harness.config import load_config
+from gslbench.datasets.errors import InputError
 
 GOOD = """
 title = "t"
@@ -129,8 +129,8 @@ def test_load_config_raises_input_error(tmp_path):
 
 
 def test_a_repeated_robustness_value_is_refused(tmp_path):
-    from benchmark.config import load_config
-    from datasets.errors import InputError
+    from gslbench.benchmark.harness.config import load_config
+    from gslbench.datasets.errors import InputError
 
     path = tmp_path / "c.toml"
     path.write_text('[[method]]\nname = "mlp"\n[robustness]\nsonar = [0.3, 0.3000001]\n')

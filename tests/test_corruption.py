@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datasets.corruption import N_STREAMS, six_sigma, six_sigma_array, stream_keys, stream_uniform, stream_z
+from gslbench.datasets.simulator.corruption import N_STREAMS, six_sigma, six_sigma_array, stream_keys, stream_uniform, stream_z
 
 
 def test_six_sigma_errors_are_bounded_gaussian():

@@ -8,7 +8,7 @@ import textwrap
 
 import pytest
 
-from benchmark.cli import main
+from gslbench.benchmark.cli.main import main
 
 distributed = pytest.importorskip("distributed")
 

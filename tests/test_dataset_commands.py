@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmark.cli import main
-from benchmark.dataset_commands import generate_command, misplacement, read_dataset_spec, show_command, summary_table
-from datasets.dataset import Dataset
-from datasets.errors import InputError
-from datasets.spec import Corruption, DatasetSpec
+from gslbench.benchmark.cli.main import main
+from gslbench.benchmark.cli.dataset_commands import generate_command, misplacement, read_dataset_spec, show_command, summary_table
+from gslbench.datasets.dataset import Dataset
+from gslbench.datasets.errors import InputError
+from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
 
 CONFIG = """
 [dataset]
@@ -47,7 +47,7 @@ def test_misplacement_grows_with_corruption(small_dataset):
 
 
 def test_misplacement_is_zero_without_corruption():
-    from datasets.generate import generate
+    from gslbench.datasets.simulator.generate import generate
 
     ds = generate(DatasetSpec(train_per_room=1, test_per_room=0, train_corruption=Corruption()))
     assert misplacement(ds, ds.indices("train")).max() < 1e-9

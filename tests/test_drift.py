@@ -1,4 +1,4 @@
-"""The drift-robust map-matching method (``methods.drift``): re-mapping, invariances, no truth, accuracy."""
+"""The drift-robust map-matching method (``gslbench.methods.drift.classifier``): re-mapping, invariances, no truth, accuracy."""
 
 from __future__ import annotations
 
@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from sklearn.base import clone
 
-from datasets.dataset import Dataset, Run
-from datasets.errors import InputError
-from methods.base import load_method
-from methods.drift import DriftMatchClassifier
-from methods.drift_fields import build_field, chain_search
-from methods.drift_legs import apply_transforms, chain_transforms, split_legs, thin_legs
+from gslbench.datasets.dataset import Dataset, Run
+from gslbench.datasets.errors import InputError
+from gslbench.methods.base import load_method
+from gslbench.methods.drift.classifier import DriftMatchClassifier
+from gslbench.methods.drift.fields import build_field, chain_search
+from gslbench.methods.drift.legs import apply_transforms, chain_transforms, split_legs, thin_legs
 
 
 def _rotation(a: float) -> np.ndarray:
@@ -158,8 +158,8 @@ def test_full_rotation_search_is_exactly_rotation_invariant(small_dataset):
 def test_never_touches_true_poses(small_spec, small_dataset, tmp_path, monkeypatch):
     """Through the whole harness path (cache file -> runner -> method): scrambling the true poses
     and points in the dataset file changes no prediction and no score."""
-    import benchmark.runner as runner
-    from benchmark.matrix import Cell, cell_key
+    import gslbench.benchmark.harness.runner as runner
+    from gslbench.benchmark.harness.matrix import Cell, cell_key
 
     rng = np.random.default_rng(0)
     scrambled = dataclasses.replace(

@@ -36,7 +36,7 @@ def test_reduced_paper_run(tmp_path):
     config.write_text(text)
     out = tmp_path / "out"
     proc = subprocess.run(
-        [sys.executable, "-m", "benchmark.cli", "run", str(config), "--out", str(out), "--quiet"],
+        [sys.executable, "-m", "gslbench.benchmark.cli.main", "run", str(config), "--out", str(out), "--quiet"],
         capture_output=True, text=True, timeout=600,
     )
     assert proc.returncode == 0, proc.stderr

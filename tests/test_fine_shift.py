@@ -1,11 +1,11 @@
-"""Fine shifting (``methods.fine_shift``): the fast search against a brute-force oracle."""
+"""Fine shifting (``gslbench.methods.kohonen.fine_shift``): the fast search against a brute-force oracle."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from methods.fine_shift import (
+from gslbench.methods.kohonen.fine_shift import (
     brute_force_fine_shift,
     candidate_rotations,
     candidate_shifts,
@@ -14,9 +14,9 @@ from methods.fine_shift import (
     rotate_about_centroid,
     shift_offsets,
 )
-from methods.fine_shift_table import DistanceTable
-from methods.kohonen import KohonenClassifier
-from methods.nearest_node import CellIndex, all_node_distances, compiled_score, shifted_cell_sum
+from gslbench.methods.kohonen.fine_shift_table import DistanceTable
+from gslbench.methods.kohonen.classifier import KohonenClassifier
+from gslbench.methods.kohonen.nearest_node import CellIndex, all_node_distances, compiled_score, shifted_cell_sum
 
 
 def oracle(cloud, nodes, shifts, rotations):

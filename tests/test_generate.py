@@ -7,13 +7,13 @@ import json
 import numpy as np
 import pytest
 
-import datasets.generate as gen
-from datasets.characters import room_character
-from datasets.dataset import Dataset
-from datasets.errors import InputError
-from datasets.generate import generate, load_or_generate, simulate_sets
-from datasets.rooms import parse_room
-from datasets.spec import Corruption, DatasetSpec
+import gslbench.datasets.simulator.generate as gen
+from gslbench.datasets.characters import room_character
+from gslbench.datasets.dataset import Dataset
+from gslbench.datasets.errors import InputError
+from gslbench.datasets.simulator.generate import generate, load_or_generate, simulate_sets
+from gslbench.datasets.rooms import parse_room
+from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
 
 ARRAYS = ("points", "offsets", "point_pose", "poses_true", "poses_dr", "pose_offsets", "labels", "split", "rooms", "images", "points_true")
 TINY = DatasetSpec(train_per_room=1, test_per_room=2, seed=4)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datasets.geometry import (
+from gslbench.datasets.simulator.geometry import (
     point_segment_distance, points_in_polygon, polygon_edges, segment_intersections, self_intersection, signed_area,
 )
 

@@ -1,4 +1,4 @@
-"""The Kohonen baseline (``methods.kohonen``): pruning, the prepare/predict split, learning, sklearn behaviour."""
+"""The Kohonen baseline (``gslbench.methods.kohonen.classifier``): pruning, the prepare/predict split, learning, sklearn behaviour."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import pytest
 from sklearn.base import clone
 from sklearn.model_selection import cross_val_score
 
-from datasets.errors import InputError
-from methods.base import load_method
-from methods.fine_shift import nearest_node_score
-from methods.kohonen import KohonenClassifier, KohonenFit
+from gslbench.datasets.errors import InputError
+from gslbench.methods.base import load_method
+from gslbench.methods.kohonen.fine_shift import nearest_node_score
+from gslbench.methods.kohonen.classifier import KohonenClassifier, KohonenFit
 
 FAST = dict(map_shape=(5, 5), iterations=400)
 

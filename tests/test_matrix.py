@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from benchmark.config import load_config
-from benchmark.matrix import derived_seed, expand, skip_reason
-from datasets.errors import InputError
-from methods.base import ImageMethod
+from gslbench.benchmark.harness.config import load_config
+from gslbench.benchmark.harness.matrix import derived_seed, expand, skip_reason
+from gslbench.datasets.errors import InputError
+from gslbench.methods.base import ImageMethod
 
 CONFIG = """
 [dataset]
@@ -98,8 +98,8 @@ def test_random_state_derives_from_the_key():
             self.random_state = random_state
             self.depth = depth
 
-    from benchmark.matrix import Cell
-    from datasets.spec import DatasetSpec
+    from gslbench.benchmark.harness.matrix import Cell
+    from gslbench.datasets.simulator.spec import DatasetSpec
 
     cell = Cell(spec=DatasetSpec(), method="x", params={"depth": 2}, variant="x", key="00ff00ff00ff00ff")
     assert cell.estimator_params(Seeded) == {"depth": 2, "random_state": derived_seed("00ff00ff00ff00ff")}

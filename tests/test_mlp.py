@@ -1,4 +1,4 @@
-"""The MLP baseline (``methods.mlp``): synapse counts, learning, scikit-learn behaviour."""
+"""The MLP baseline (``gslbench.methods.mlp``): synapse counts, learning, scikit-learn behaviour."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import pytest
 from sklearn.base import clone
 from sklearn.model_selection import cross_val_score
 
-from datasets.errors import InputError
-from methods.base import load_method
-from methods.mlp import MLPClassifier
+from gslbench.datasets.errors import InputError
+from gslbench.methods.base import load_method
+from gslbench.methods.mlp import MLPClassifier
 
 #: the few-epoch fits below stop before convergence on purpose
 few_epochs = pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")

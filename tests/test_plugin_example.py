@@ -13,9 +13,9 @@ import textwrap
 from importlib.metadata import distribution
 from pathlib import Path
 
-from benchmark.cli import main
+from gslbench.benchmark.cli.main import main
 
-GSLBENCH = [sys.executable, "-m", "benchmark.cli"]
+GSLBENCH = [sys.executable, "-m", "gslbench.benchmark.cli.main"]
 
 
 def test_the_plugin_registers_its_entry_points():

@@ -13,8 +13,8 @@ import pytest
 from PIL import Image
 from scipy import stats
 
-from benchmark.cli import main
-from benchmark.report import write_report
+from gslbench.benchmark.cli.main import main
+from gslbench.benchmark.report.writer import write_report
 from report_fixture import SWEEP, build_fixture, fixture_config
 
 SECTION_TITLES = [
@@ -184,7 +184,7 @@ def test_report_is_deterministic(clean_report: tuple[Path, str], tmp_path: Path)
 
 def test_report_degrades_without_data_or_generator(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Sections without data are left out; without the generator the gallery is a one-line note."""
-    monkeypatch.setitem(sys.modules, "datasets.generate", None)  # makes `import datasets.generate` fail
+    monkeypatch.setitem(sys.modules, "gslbench.datasets.simulator.generate", None)  # makes `import gslbench.datasets.simulator.generate` fail
     out = tmp_path / "results"
     db = build_fixture(out)
     with sqlite3.connect(db) as con:  # only the mlp's main rows, without labels
@@ -215,10 +215,10 @@ def test_report_of_a_run_where_every_cell_failed(tmp_path: Path) -> None:
 
 
 def test_gallery_degrades_to_a_note_for_a_missing_rooms_folder(tmp_path: Path) -> None:
-    pytest.importorskip("datasets.generate")
-    from benchmark.report_context import ReportContext
-    from benchmark.report_data import load_report_data
-    from benchmark.report_gallery import room_characters
+    pytest.importorskip("gslbench.datasets.simulator.generate")
+    from gslbench.benchmark.report.context import ReportContext
+    from gslbench.benchmark.report.data import load_report_data
+    from gslbench.benchmark.report.gallery import room_characters
 
     config = fixture_config()
     config["dataset"]["rooms"] = str(tmp_path / "no-such-rooms")
@@ -232,9 +232,9 @@ def test_gallery_degrades_to_a_note_for_a_missing_rooms_folder(tmp_path: Path) -
 
 
 def test_gallery_draws_every_room(clean_report: tuple[Path, str]) -> None:
-    generate = pytest.importorskip("datasets.generate").generate
-    from benchmark.report_gallery import characters
-    from datasets.spec import DatasetSpec
+    generate = pytest.importorskip("gslbench.datasets.simulator.generate").generate
+    from gslbench.benchmark.report.gallery import characters
+    from gslbench.datasets.simulator.spec import DatasetSpec
 
     out, text = clean_report
     assert "(figures/room_characters.png)" in section(text, "Room characters")

@@ -13,7 +13,7 @@ import time
 
 import pytest
 
-from benchmark.cli import main
+from gslbench.benchmark.cli.main import main
 
 TIMINGS = ("prepare_train_ms_per_set", "prepare_ms_per_set", "train_s", "predict_s")
 
@@ -69,7 +69,7 @@ def test_killed_run_resumes_to_exactly_the_uninterrupted_rows(tmp_path, config, 
 
     out = tmp_path / "killed"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "benchmark.cli", "run", str(config), "--out", str(out), "--quiet", "--no-report"],
+        [sys.executable, "-m", "gslbench.benchmark.cli.main", "run", str(config), "--out", str(out), "--quiet", "--no-report"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
     )
     db = out / "results.sqlite"

@@ -1,4 +1,4 @@
-"""The RFNN classifier (``methods.rfnn``): synapse counts, grow/prune, scikit-learn behaviour, learning."""
+"""The RFNN classifier (``gslbench.methods.rfnn.classifier``): synapse counts, grow/prune, scikit-learn behaviour, learning."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
 from sklearn.model_selection import GridSearchCV, StratifiedKFold, cross_val_score
 
-from datasets.errors import InputError
-from methods.rfnn import RFNNClassifier
+from gslbench.datasets.errors import InputError
+from gslbench.methods.rfnn.classifier import RFNNClassifier
 
 
 def synthetic_characters(n_per_class: int, n_classes: int = 4, shape=(29, 29), seed: int = 0):

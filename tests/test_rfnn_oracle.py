@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import torch
 
-from methods.rfnn_network import RFNN, Region, output_loss
+from gslbench.methods.rfnn.network import RFNN, Region, output_loss
 
 
 def _act(z: float, activation: str) -> tuple[float, float]:

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from datasets.corruption import stream_keys
-from datasets.cspace import CELL_M, _free_grid, free_space, line_of_sight
-from datasets.generate import RoomModel, simulate_run
-from datasets.geometry import point_segment_distance, points_in_polygon
-from datasets.robot import SW_TOLERANCE_M
-from datasets.rooms import load_rooms
-from datasets.spec import Corruption, DatasetSpec, ExplorationSpec
+from gslbench.datasets.simulator.corruption import stream_keys
+from gslbench.datasets.simulator.cspace import CELL_M, _free_grid, free_space, line_of_sight
+from gslbench.datasets.simulator.generate import RoomModel, simulate_run
+from gslbench.datasets.simulator.geometry import point_segment_distance, points_in_polygon
+from gslbench.datasets.simulator.robot import SW_TOLERANCE_M
+from gslbench.datasets.rooms import load_rooms
+from gslbench.datasets.simulator.spec import Corruption, DatasetSpec, ExplorationSpec
 
 ROOMS = load_rooms()
 MODELS = {r.name: RoomModel(r, 0.25) for r in ROOMS}

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from datasets.errors import InputError
-from datasets.rooms import find_room, load_room_file, load_rooms, parse_room
+from gslbench.datasets.errors import InputError
+from gslbench.datasets.rooms import find_room, load_room_file, load_rooms, parse_room
 
 GOOD = {"name": "lab-3", "boundary": [[0, 0], [9.5, 0], [9.5, 7.2], [0, 7.2]],
         "obstacles": [[[1.0, 1.0], [2.2, 1.0], [2.2, 1.8], [1.0, 1.8]]]}
@@ -116,7 +116,7 @@ def test_find_room_by_path(tmp_path):
 
 
 def test_editing_a_room_file_changes_the_dataset_key(tmp_path):
-    from datasets.spec import DatasetSpec
+    from gslbench.datasets.simulator.spec import DatasetSpec
 
     room = {"name": "box", "boundary": [[0, 0], [5, 0], [5, 4], [0, 4]], "obstacles": []}
     (tmp_path / "box.json").write_text(json.dumps(room))

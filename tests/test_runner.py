@@ -7,15 +7,15 @@ import json
 import numpy as np
 import pytest
 
-import benchmark.runner as runner
-from benchmark.config import Robustness
-from benchmark.matrix import Cell, canonical_json, cell_key
-from benchmark.runner import conditions, needed_specs, run_cell
-from benchmark.schema import RESULT_COLUMNS
-from datasets.dataset import Dataset
-from datasets.spec import Corruption, DatasetSpec
+import gslbench.benchmark.harness.runner as runner
+from gslbench.benchmark.harness.config import Robustness
+from gslbench.benchmark.harness.matrix import Cell, canonical_json, cell_key
+from gslbench.benchmark.harness.runner import conditions, needed_specs, run_cell
+from gslbench.benchmark.harness.schema import RESULT_COLUMNS
+from gslbench.datasets.dataset import Dataset
+from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
 from gslbench_plugin_example import NearestCentroid, RaisesInFit
-from methods.base import ImageMethod
+from gslbench.methods.base import ImageMethod
 
 SPEC = DatasetSpec(train_per_room=4, test_per_room=3, seed=0)
 

@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from datasets.corruption import stream_keys
-from datasets.generate import RoomModel, simulate_run
-from datasets.geometry import point_segment_distance
-from datasets.rooms import load_rooms, parse_room
-from datasets.sonar import N_SECTORS, RoomGeometry, cone_offsets, map_points, ring_offsets, ring_ranges
-from datasets.spec import Corruption, DatasetSpec, SonarSpec
+from gslbench.datasets.simulator.corruption import stream_keys
+from gslbench.datasets.simulator.generate import RoomModel, simulate_run
+from gslbench.datasets.simulator.geometry import point_segment_distance
+from gslbench.datasets.rooms import load_rooms, parse_room
+from gslbench.datasets.simulator.sonar import N_SECTORS, RoomGeometry, cone_offsets, map_points, ring_offsets, ring_ranges
+from gslbench.datasets.simulator.spec import Corruption, DatasetSpec, SonarSpec
 
 ROOMS = load_rooms()
 BY_NAME = {r.name: r for r in ROOMS}

@@ -5,8 +5,8 @@ from __future__ import annotations
 import csv
 import sqlite3
 
-from benchmark.schema import RESULT_COLUMNS, RUN_COLUMNS
-from benchmark.store import ResultStore
+from gslbench.benchmark.harness.schema import RESULT_COLUMNS, RUN_COLUMNS
+from gslbench.benchmark.harness.store import ResultStore
 
 
 def row(key: str, condition: str = "test", status: str = "ok", accuracy: float | None = 0.5, **extra) -> dict:

@@ -12,18 +12,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmark.cli import main
-from benchmark.config import Robustness, load_config
-from benchmark.dataset_options import DatasetOptions
-from benchmark.digits import digit_images, digit_split
-from benchmark.matrix import cell_key
-from benchmark.report_data import load_report_data
-from benchmark.report_data import summary as variant_summary
-from benchmark import report_open_set as open_set
-from benchmark.runner import conditions, top_scores
-from benchmark.splits import UNKNOWN, room_split
-from datasets.errors import InputError
-from datasets.spec import DatasetSpec
+from gslbench.benchmark.cli.main import main
+from gslbench.benchmark.harness.config import Robustness, load_config
+from gslbench.benchmark.harness.dataset_options import DatasetOptions
+from gslbench.datasets.digits.images import digit_images, digit_split
+from gslbench.benchmark.harness.matrix import cell_key
+from gslbench.benchmark.report.data import load_report_data
+from gslbench.benchmark.report.data import summary as variant_summary
+from gslbench.benchmark.report import open_set as open_set
+from gslbench.benchmark.harness.runner import conditions, top_scores
+from gslbench.benchmark.harness.splits import UNKNOWN, room_split
+from gslbench.datasets.errors import InputError
+from gslbench.datasets.simulator.spec import DatasetSpec
 
 CONFIGS = Path(__file__).resolve().parents[1] / "benchmark" / "configs"
 

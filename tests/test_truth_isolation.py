@@ -10,13 +10,13 @@ import dataclasses
 
 import numpy as np
 
-import benchmark.runner as runner
-from benchmark.matrix import Cell, cell_key
-from benchmark.runner import conditions, load_dataset, run_cell
-from datasets.dataset import Run
-from datasets.generate import load_or_generate
-from datasets.spec import DatasetSpec
-from methods.base import CloudMethod
+import gslbench.benchmark.harness.runner as runner
+from gslbench.benchmark.harness.matrix import Cell, cell_key
+from gslbench.benchmark.harness.runner import conditions, load_dataset, run_cell
+from gslbench.datasets.dataset import Run
+from gslbench.datasets.simulator.generate import load_or_generate
+from gslbench.datasets.simulator.spec import DatasetSpec
+from gslbench.methods.base import CloudMethod
 
 SPEC = DatasetSpec(train_per_room=2, test_per_room=1, seed=3)
 

@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from datasets.characters import SPACE_HEIGHT_M, SPACE_WIDTH_M
-from datasets.errors import InputError
-from datasets.geometry import points_in_polygon, polygon_edges, segment_intersections, self_intersection, signed_area
+from gslbench.datasets.characters import SPACE_HEIGHT_M, SPACE_WIDTH_M
+from gslbench.datasets.errors import InputError
+from gslbench.datasets.simulator.geometry import points_in_polygon, polygon_edges, segment_intersections, self_intersection, signed_area
 
 #: keys a room file may have; ``description`` is free text
 _REQUIRED = ("name", "boundary")

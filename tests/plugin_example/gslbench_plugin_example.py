@@ -1,6 +1,6 @@
 """A third-party gslbench plugin: a nearest-centroid classifier of room characters.
 
-It shows everything a plugin author writes: subclass :class:`methods.base.ImageMethod` (which
+It shows everything a plugin author writes: subclass :class:`gslbench.methods.base.ImageMethod` (which
 provides ``prepare``: gross shifting and digitization), store the parameters unchanged in
 ``__init__``, and write ``fit`` and ``predict``. Register the class in your own
 ``pyproject.toml`` under the entry-point group ``gslbench.methods``.
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from methods.base import ImageMethod, Synapses
+from gslbench.methods.base import ImageMethod, Synapses
 
 
 class NearestCentroid(ImageMethod):

@@ -1,0 +1,1 @@
+"""The ``gslbench`` command line: parsing (``main``) and one module per command."""

@@ -1,0 +1,108 @@
+"""``gslbench generate`` and ``gslbench show``: the dataset generator from the command line."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+from tabulate import tabulate
+
+from gslbench.benchmark.harness.config import parse_dataset_table
+from gslbench.datasets.characters import digitize, gross_shift
+from gslbench.datasets.dataset import Dataset
+from gslbench.datasets.errors import InputError
+from gslbench.datasets.simulator.generate import generate
+from gslbench.datasets.simulator.spec import DatasetSpec
+
+
+def read_dataset_spec(config: Path | None) -> DatasetSpec:
+    """The spec of a benchmark config's ``[dataset]`` table (the paper's protocol without one).
+
+    All keys are optional; with ``seeds = [...]`` the first seed is generated.
+
+    Raises
+    ------
+    InputError
+        The file cannot be read or parsed, the table is invalid, or it describes the
+        handwritten-digits dataset (which is loaded, not generated).
+    """
+    if config is None:
+        return DatasetSpec()
+    try:
+        data = tomllib.loads(Path(config).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InputError(f"{config}: cannot read the config ({exc.strerror or exc}); give an existing TOML file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{config}: not valid TOML ({exc})") from None
+    spec, seeds, options = parse_dataset_table(data.get("dataset", {}), Path(config))
+    if options.kind == "digits":
+        raise InputError(f'{config}: [dataset].kind = "digits": the digits are loaded, not simulated; '
+                         "`gslbench generate` needs a rooms dataset")
+    return spec.replace(seed=seeds[0])
+
+
+def misplacement(dataset: Dataset, indices: np.ndarray) -> np.ndarray:
+    """Distance of every mapped point from its uncorrupted position, after gross shifting each cloud.
+
+    Both the mapped cloud and the uncorrupted one (actual poses, true ranges) are gross
+    shifted (paper §4.3) before comparing, so the figure measures what the methods see.
+    """
+    if dataset.points_true is None:
+        raise InputError("dataset has no points_true array; regenerate it with this version of gslbench")
+    out = []
+    for i in indices:
+        p0, p1 = dataset.offsets[i], dataset.offsets[i + 1]
+        if p1 > p0:
+            out.append(np.hypot(*(gross_shift(dataset.points[p0:p1]) - gross_shift(dataset.points_true[p0:p1])).T))
+    return np.concatenate(out) if out else np.empty(0)
+
+
+def summary_table(dataset: Dataset) -> str:
+    """One-screen summary of a dataset: sets, points, pixels lit, points dropped, misplacement."""
+    spec = dataset.spec_dict()
+    rows = []
+    for split in ("train", "test"):
+        idx = dataset.indices(split)
+        if len(idx) == 0:
+            continue
+        n_points = np.diff(dataset.offsets)[idx]
+        lit = dataset.images[idx].reshape(len(idx), -1).sum(axis=1)
+        dropped = sum(digitize(gross_shift(dataset.cloud(int(i))))[1] for i in idx)
+        miss = misplacement(dataset, idx)
+        c = spec[f"{split}_corruption"]
+        rows.append([
+            split, f"{c['sonar']:g} / {c['rotation_deg']:g}° / {c['translation']:g}",
+            len(idx), len(idx) // len(dataset.rooms),
+            f"{n_points.mean():.0f} ({n_points.min()}–{n_points.max()})",
+            f"{lit.mean():.0f} ({lit.min()}–{lit.max()})",
+            f"{dropped} ({100 * dropped / max(1, n_points.sum()):.2f} %)",
+            f"{np.median(miss):.3f}" if len(miss) else "-", f"{np.percentile(miss, 90):.3f}" if len(miss) else "-",
+        ])
+    headers = ["split", "C_s / C_r / C_t", "sets", "per room", "points/set", "pixels lit", "dropped", "miss med m", "miss p90 m"]
+    return tabulate(rows, headers=headers, disable_numparse=True)
+
+
+def generate_command(config: Path | None, out: Path) -> int:
+    """Generate the data sets of CONFIG's ``[dataset]`` table, write the npz, print a summary."""
+    spec = read_dataset_spec(config)
+    if out.suffix != ".npz":
+        raise InputError(f"--out {out}: the dataset file must end in .npz")
+    dataset = generate(spec)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    dataset.save_npz(out)
+    print(f"rooms ({len(dataset.rooms)}, from {spec.rooms!r}): {', '.join(dataset.rooms)}")
+    print(summary_table(dataset))
+    print("miss: distance of a mapped point from where it truly is (uncorrupted mapping), after gross shifting")
+    print(f"wrote {out} ({dataset.n_sets} sets, spec key {spec.key()})")
+    return 0
+
+
+def show_command(room: str, rooms: str = "builtin", config: Path | None = None, seed: int = 0, out: Path | None = None) -> int:
+    """Draw a room, its trajectories, mapped points and character, without and with corruption."""
+    from gslbench.benchmark.cli.show_figure import draw_room_figure
+
+    spec = read_dataset_spec(config)
+    path = draw_room_figure(room, rooms, spec, seed, out)
+    print(f"wrote {path}")
+    return 0

@@ -1,0 +1,119 @@
+"""The ``gslbench`` command line: argument parsing and dispatch to the command modules.
+
+Exit status: 0 success, 2 bad input (one line on stderr, no traceback), 1 anything else.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sqlite3
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from gslbench.datasets.errors import InputError
+
+
+def _non_negative_int(text: str) -> int:
+    """argparse type: an integer >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} must be >= 0")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every ``gslbench`` subcommand."""
+    parser = argparse.ArgumentParser(prog="gslbench", description="Global self-localization benchmark suite")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    gen = sub.add_parser("generate", help="generate the data sets of a config's [dataset] table")
+    gen.add_argument("config", nargs="?", type=Path, help="benchmark config TOML (default: the paper's protocol)")
+    gen.add_argument("--out", type=Path, required=True, help="output .npz file")
+
+    show = sub.add_parser("show", help="draw a room, its trajectories, mapped points and character")
+    show.add_argument("room", help="room name (a built-in one, e.g. office-a, or one of the --rooms folder)")
+    show.add_argument("--rooms", default="builtin", help='"builtin" or a folder of room files')
+    show.add_argument("--config", type=Path, help="take corruption and sonar settings from this config")
+    show.add_argument("--seed", type=_non_negative_int, default=0, help="seed of the simulated runs (>= 0)")
+    show.add_argument("--out", type=Path, help="output PNG (default: ROOM.png)")
+
+    sub.add_parser("methods", help="list the registered methods and their parameters")
+
+    run = sub.add_parser("run", help="run a benchmark config")
+    run.add_argument("config", type=Path)
+    run.add_argument("--out", type=Path, required=True, help="output directory (results.sqlite, results.csv, report)")
+    run.add_argument("--jobs", type=int, help="parallel local workers (overrides [execution].jobs)")
+    run.add_argument("--scheduler", help="tcp://host:port of a Dask scheduler (overrides [execution])")
+    run.add_argument("--force", action="store_true", help="accept a changed config in an existing OUT; its old rows are kept beside the new ones")
+    run.add_argument("--quiet", action="store_true", help="log lines instead of a progress bar")
+    run.add_argument("--no-report", action="store_true", help="do not write the report at the end")
+
+    rep = sub.add_parser("report", help="write the markdown report of a results directory")
+    rep.add_argument("dir", type=Path)
+    rep.add_argument("--out", type=Path, help="report path (default: DIR/report.md)")
+
+    perf = sub.add_parser("perf", help="speed benchmarks, printed as ratios measured side by side")
+    perf.add_argument("sections", nargs="*", help="sections to run (default: all)")
+    return parser
+
+
+def dispatch(args: argparse.Namespace) -> int:
+    """Run one parsed subcommand; return its exit status."""
+    if args.command == "generate":
+        from gslbench.benchmark.cli.dataset_commands import generate_command
+
+        return generate_command(args.config, args.out)
+    if args.command == "show":
+        from gslbench.benchmark.cli.dataset_commands import show_command
+
+        return show_command(args.room, rooms=args.rooms, config=args.config, seed=args.seed, out=args.out)
+    if args.command == "methods":
+        from gslbench.benchmark.cli.methods_command import methods_command
+
+        return methods_command()
+    if args.command == "run":
+        from gslbench.benchmark.cli.run_command import run_command
+
+        return run_command(
+            args.config, args.out, jobs=args.jobs, scheduler=args.scheduler,
+            force=args.force, quiet=args.quiet, report=not args.no_report,
+        )
+    if args.command == "report":
+        from gslbench.benchmark.report.writer import write_report
+
+        print(write_report(args.dir, args.out))
+        return 0
+    if args.command == "perf":
+        from gslbench.benchmark.perf.command import perf_command
+
+        return perf_command(args.sections)
+    raise AssertionError(args.command)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``gslbench`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return dispatch(args)
+    except InputError as exc:
+        print(f"gslbench {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except sqlite3.DatabaseError as exc:
+        print(f"gslbench {args.command}: error: not a gslbench results database ({exc}); "
+              "choose another --out or remove the file", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a path the user gave cannot be read or written
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"gslbench {args.command}: error:{where}: {exc.strerror or exc}; check the path", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"gslbench {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,217 @@
+"""``gslbench run CONFIG --out DIR``: run a benchmark config, resumably, and write its report.
+
+Steps: validate the config; refuse a changed config in an existing OUT (unless ``force``: the
+new run is recorded and the old rows stay beside the new ones); expand the matrix; skip the
+cells already complete in ``OUT/results.sqlite``; generate every dataset still needed once,
+into ``OUT/cache``; run the cells (loky, Dask, or in this process), committing each cell's rows
+as it finishes; export ``OUT/results.csv``; write the report.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+import time
+import uuid
+from contextlib import ExitStack
+from pathlib import Path
+
+from gslbench.datasets.errors import InputError
+
+from gslbench.benchmark.harness.backends import backend_name, dask_client, execute
+from gslbench.benchmark.harness.config import BenchmarkConfig, Execution, load_config
+from gslbench.benchmark.harness.matrix import Cell, expand, skip_reason
+from gslbench.benchmark.harness.progress import Progress
+from gslbench.benchmark.harness.provenance import git_commit, machine, package_versions
+from gslbench.benchmark.harness.runner import (
+    Condition, cache_path, conditions, generate_datasets, needed_specs, run_cell, skipped_row,
+)
+from gslbench.benchmark.harness.store import CSV_NAME, ResultStore, utc_now
+
+
+def _say(message: str) -> None:
+    print(f"gslbench run: {message}", file=sys.stderr, flush=True)
+
+
+def effective_execution(config: BenchmarkConfig, jobs: int | None, scheduler: str | None) -> Execution:
+    """``[execution]`` with the command-line overrides applied (``--scheduler`` implies Dask)."""
+    execution = config.execution
+    if jobs is not None:
+        if jobs < 1:
+            raise InputError(f"--jobs {jobs}: must be an integer >= 1")
+        execution = dataclasses.replace(execution, jobs=jobs)
+    if scheduler is not None:
+        execution = dataclasses.replace(execution, backend="dask", scheduler=scheduler)
+    return execution
+
+
+def _check_same_config(store: ResultStore, config: BenchmarkConfig, out: Path, force: bool) -> None:
+    last = store.last_run()
+    if last is None or last["config_key"] == config.key():
+        return
+    if not force:
+        raise InputError(
+            f"{out}: holds results of a different config (run {last['run_id']} of {last['started_at']}); "
+            "use another --out, or --force to add this config's results (the old rows are kept)"
+        )
+    _say(f"--force: {out} holds results of another config; its rows stay beside this run's")
+
+
+def _generate(config: BenchmarkConfig, cells: list[Cell], cache: Path, execution: Execution, quiet: bool) -> None:
+    """Generate every dataset the cells need and the cache lacks, on this machine (the cache is
+    here; Dask workers that cannot see it regenerate what they need)."""
+    specs = [s for s in needed_specs(cells, config.robustness) if not cache_path(s, cache).exists()]
+    if not specs:
+        return
+    cache.mkdir(parents=True, exist_ok=True)
+    progress = Progress(total=len(specs), desc="datasets", quiet=quiet, failures=False)
+    try:
+        for _ in generate_datasets(specs, cache, execution.jobs):
+            progress.update("generated")
+    finally:
+        progress.close()
+
+
+def _label(cell: Cell, rows: list[dict]) -> str:
+    first = rows[0]
+    acc = "" if first["accuracy"] is None else f" accuracy={first['accuracy']:.3f}"
+    error = f" ({first['error']})" if first["status"] != "ok" else ""
+    return f"{cell.variant} seed={cell.seed}: {first['status']}{acc}{error}"
+
+
+@dataclasses.dataclass
+class _Plan:
+    """What this invocation has to do."""
+
+    conditions: dict[str, list[Condition]]  # dataset key -> conditions of its cells
+    wanted: dict[str, list[str]]            # cell key -> condition names the config asks for
+    to_run: list[Cell]
+    n_done: int
+    n_skipped: int
+
+
+def _record_run(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], execution: Execution, backend: str) -> str:
+    run_id = f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}-{uuid.uuid4().hex[:6]}"
+    store.start_run({
+        "run_id": run_id, "config_key": cfg.key(), "config_toml": cfg.text, "config_json": cfg.canonical_json(),
+        "started_at": utc_now(), "machine": machine(),
+        "versions": json.dumps(package_versions(sorted({c.method for c in cells}))),
+        "git_commit": git_commit(), "jobs": execution.jobs, "backend": backend,
+    })
+    return run_id
+
+
+def _plan(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: str) -> _Plan:
+    """Skip the complete cells; record the ones their method declares invalid; the rest run."""
+    conds: dict[str, list[Condition]] = {}
+    for cell in cells:
+        conds.setdefault(cell.spec.key(), conditions(cell.spec, cfg.robustness))
+    wanted = {c.key: [cond.name for cond in conds[c.spec.key()]] for c in cells}
+    done = store.completed(wanted)
+    to_run, n_skipped = [], 0
+    for cell in (c for c in cells if c.key not in done):
+        reason = skip_reason(cell)
+        if reason is None:
+            to_run.append(cell)
+        else:
+            store.write_cell(cell.key, [skipped_row(cell, reason)], wanted[cell.key], run_id)
+            n_skipped += 1
+    return _Plan(conds, wanted, to_run, len(done), n_skipped)
+
+
+def _run_cells(store: ResultStore, plan: _Plan, n_cells: int, cache: Path, execution: Execution,
+               run_id: str, quiet: bool) -> int:
+    """Run the planned cells, committing each as it finishes; return the number that failed."""
+    if not plan.to_run:
+        return 0
+    progress = Progress(total=n_cells, initial=n_cells - len(plan.to_run), quiet=quiet)
+    by_key = {c.key: c for c in plan.to_run}
+    tasks = [(c, plan.conditions[c.spec.key()], str(cache)) for c in plan.to_run]
+    failures = 0
+    try:
+        for key, rows in execute(run_cell, tasks, backend=execution.backend, jobs=execution.jobs):
+            store.write_cell(key, rows, plan.wanted[key], run_id)
+            failed = rows[0]["status"] == "failed"
+            failures += failed
+            progress.update(_label(by_key[key], rows), failed=failed)
+    except BaseException:
+        progress.close()
+        _say(f"stopped: every finished cell is saved in {store.path}; rerun the same command to resume")
+        raise
+    progress.close()
+    return failures
+
+
+def run_command(
+    config: Path, out: Path, *, jobs: int | None = None, scheduler: str | None = None,
+    force: bool = False, quiet: bool = False, report: bool = True,
+) -> int:
+    """Run (or resume) the benchmark of ``config`` into ``out``.
+
+    Parameters
+    ----------
+    config : Path
+        Benchmark config TOML.
+    out : Path
+        Output directory: ``results.sqlite``, ``results.csv``, ``cache/``, the report.
+    jobs : int, optional
+        Local workers (overrides ``[execution].jobs``).
+    scheduler : str, optional
+        Dask scheduler address (overrides ``[execution]``; implies ``backend = "dask"``).
+    force : bool
+        Accept a config that differs from the one OUT was run with; old rows are kept.
+    quiet : bool
+        One log line per finished cell instead of a progress bar.
+    report : bool
+        Write the report (``gslbench.benchmark.report.writer.write_report``) at the end.
+
+    Returns
+    -------
+    int
+        0, or 1 if a cell failed (its row says why; a rerun retries it).
+
+    Raises
+    ------
+    InputError
+        Bad config, a changed config without ``force``, an unreachable scheduler.
+    """
+    started = time.perf_counter()
+    cfg = load_config(config)
+    execution = effective_execution(cfg, jobs, scheduler)
+    cells = expand(cfg)
+    out = Path(out).resolve()
+    backend = backend_name(execution.backend, execution.jobs)
+    with ExitStack() as stack:
+        if backend == "dask":  # before anything is written: an unreachable scheduler is bad input
+            stack.enter_context(dask_client(execution.scheduler))
+        store = stack.enter_context(ResultStore(out))
+        _check_same_config(store, cfg, out, force)
+        run_id = _record_run(store, cfg, cells, execution, backend)
+        plan = _plan(store, cfg, cells, run_id)
+        where = f"dask at {execution.scheduler}" if backend == "dask" else f"{backend}, jobs={execution.jobs}"
+        _say(
+            f"{len(cells)} cells: {plan.n_done} already done, {plan.n_skipped} skipped, "
+            f"{len(plan.to_run)} to run ({where})"
+        )
+        try:
+            _generate(cfg, plan.to_run, out / "cache", execution, quiet)
+            failures = _run_cells(store, plan, len(cells), out / "cache", execution, run_id, quiet)
+        finally:
+            n_rows = store.export_csv(out / CSV_NAME)
+        store.finish_run(run_id, time.perf_counter() - started)
+    _say(f"{out / CSV_NAME}: {n_rows} rows; {failures} failed cells in this run" + ("; rerun to retry them" if failures else ""))
+    if report:
+        _write_report(out)
+    return 1 if failures else 0
+
+
+def _write_report(out: Path) -> None:
+    try:
+        from gslbench.benchmark.report.writer import write_report
+    except ModuleNotFoundError as exc:
+        if exc.name != "gslbench.benchmark.report.writer":
+            raise
+        _say("report skipped: gslbench.benchmark.report.writer is not available")
+        return
+    _say(f"report: {write_report(out)}")

@@ -1,0 +1,1 @@
+"""The harness: config, benchmark matrix, runner, results store, execution backends."""

@@ -1,0 +1,72 @@
+"""Where cells run: in this process, on local loky workers, or on an existing Dask cluster.
+
+All three go through joblib (``parallel_config``), so the runner is the same whichever runs it.
+Results stream back as tasks finish (``return_as="generator_unordered"``); the parent writes them.
+"""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from typing import Any, Callable, Iterator, Sequence
+
+from joblib import Parallel, delayed, parallel_config
+from joblib.externals.loky import get_reusable_executor
+
+from gslbench.datasets.errors import InputError
+
+
+def backend_name(backend: str, jobs: int) -> str:
+    """The backend that runs: ``"sequential"`` for one local job, else ``backend``."""
+    return "sequential" if backend == "loky" and jobs == 1 else backend
+
+
+@contextmanager
+def dask_client(scheduler: str) -> Iterator[Any]:
+    """A client of an existing Dask scheduler, the default one while the context lasts.
+
+    It waits for the scheduler up to dask's ``distributed.comm.timeouts.connect``.
+
+    Raises
+    ------
+    InputError
+        If the scheduler cannot be reached.
+    """
+    from distributed import Client
+
+    try:
+        client = Client(scheduler, set_as_default=True)
+    except (OSError, TimeoutError) as exc:
+        raise InputError(
+            f"--scheduler {scheduler}: cannot reach the Dask scheduler ({exc}); start one "
+            "(`dask scheduler`, then `dask worker ADDR` on each machine) or check the address"
+        ) from None
+    with client:
+        yield client
+
+
+def execute(fn: Callable[..., Any], tasks: Sequence[tuple], *, backend: str, jobs: int) -> Iterator[Any]:
+    """Call ``fn(*task)`` for each task; yield the results in the order they finish.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (it is pickled to the workers).
+    tasks : sequence of tuple
+        Positional arguments of each call.
+    backend : {"loky", "dask"}
+        ``"dask"`` needs an open :func:`dask_client`.
+    jobs : int
+        Local workers (loky); 1 runs in this process.
+    """
+    name = backend_name(backend, jobs)
+    if name == "sequential":
+        for task in tasks:
+            yield fn(*task)
+        return
+    n_jobs = -1 if name == "dask" else jobs
+    with parallel_config(backend=name, n_jobs=n_jobs):
+        yield from Parallel(return_as="generator_unordered", batch_size=1)(delayed(fn)(*task) for task in tasks)
+    if name == "loky":
+        # all tasks are done: free the idle workers' memory (their memoized datasets) now
+        # rather than after loky's idle timeout, while the report is written
+        get_reusable_executor(reuse=True).shutdown(wait=True)

@@ -1,0 +1,147 @@
+"""The benchmark matrix: cells (dataset spec, method, params, seed), their keys and seeds.
+
+Lists in a ``[[method]]`` table's ``params`` expand by Cartesian product. A cell's key is a
+hash of its canonical, order-independent description, so reordering a TOML file changes no
+key and changing any value changes it; the cell's ``random_state`` derives from its key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+from dataclasses import dataclass
+from typing import Any
+
+from gslbench.datasets.errors import InputError
+from gslbench.datasets.simulator.spec import DatasetSpec
+from gslbench.methods.base import ImageMethod, load_method, method_parameters
+
+from gslbench.benchmark.harness.config import BenchmarkConfig, MethodEntry
+from gslbench.benchmark.harness.dataset_options import DatasetOptions
+
+
+def canonical_json(value: Any) -> str:
+    """Order-independent JSON text (sorted keys; tuples as lists)."""
+    return json.dumps(value, sort_keys=True, separators=(",", ":"))
+
+
+def cell_key(spec: DatasetSpec, method: str, params: dict[str, Any], options: DatasetOptions | None = None) -> str:
+    """16 hex digits of the sha256 of the cell's canonical JSON (the seed is inside the spec;
+    ``spec.key()`` brings in the room files' contents).
+
+    ``options`` (unknown rooms, the digits dataset) enter the hash through
+    :meth:`DatasetOptions.describe`; the default options leave the key as without them.
+    """
+    dataset = spec.to_dict() if options is None else options.describe(spec)
+    text = canonical_json({"dataset": dataset, "rooms": spec.key(), "method": method, "params": params})
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def derived_seed(key: str) -> int:
+    """A per-cell integer seed in [0, 2**31) derived from the cell key."""
+    return int(key, 16) % (2**31)
+
+
+@dataclass(frozen=True, eq=False)
+class Cell:
+    """One unit of work: train one method variant on one dataset, test it on every condition.
+
+    Attributes
+    ----------
+    spec : DatasetSpec
+        The dataset (its ``seed`` is the cell's seed).
+    method : str
+        Registered method name.
+    params : dict
+        The variant's parameters as the config gives them (identify the cell).
+    variant : str
+        Readable label, e.g. ``"rfnn features=3"``.
+    key : str
+        :func:`cell_key` of (spec, method, params, options).
+    options : DatasetOptions
+        The harness-level ``[dataset]`` options (unknown rooms, the digits dataset).
+    """
+
+    spec: DatasetSpec
+    method: str
+    params: dict[str, Any]
+    variant: str
+    key: str
+    options: DatasetOptions = DatasetOptions()
+
+    @property
+    def seed(self) -> int:
+        """The dataset seed."""
+        return self.spec.seed
+
+    def estimator_params(self, method_cls: type) -> dict[str, Any]:
+        """Constructor arguments: :attr:`params`, plus ``random_state`` from the key if the
+        class takes one and the config does not set it."""
+        params = dict(self.params)
+        if "random_state" in method_parameters(method_cls) and "random_state" not in params:
+            params["random_state"] = derived_seed(self.key)
+        return params
+
+
+def param_grid(params: dict[str, tuple[Any, ...]]) -> list[dict[str, Any]]:
+    """Cartesian product of the candidate values, keys in sorted order."""
+    names = sorted(params)
+    return [dict(zip(names, combo)) for combo in itertools.product(*(params[n] for n in names))]
+
+
+def _format(value: Any) -> str:
+    return json.dumps(value, separators=(",", ":"))
+
+
+def variant_label(entry: MethodEntry, params: dict[str, Any]) -> str:
+    """The entry's label (or method name) followed by ``key=value`` for each expanded key."""
+    varying = [k for k in sorted(entry.params) if len(entry.params[k]) > 1]
+    return " ".join([entry.label or entry.name, *(f"{k}={_format(params[k])}" for k in varying)])
+
+
+def expand(config: BenchmarkConfig) -> list[Cell]:
+    """Every cell of the config, seed by seed, then in ``[[method]]`` and grid order.
+
+    Raises
+    ------
+    InputError
+        If two ``[[method]]`` entries produce the same cell, or two different cells the same
+        variant label (give the entries distinct ``label`` values).
+    """
+    cells: list[Cell] = []
+    seen_keys: dict[str, str] = {}
+    seen_variants: dict[str, str] = {}
+    for spec in config.specs():
+        for i, entry in enumerate(config.methods):
+            where = f"{config.path}: [[method]] #{i + 1}"
+            for params in param_grid(entry.params):
+                key = cell_key(spec, entry.name, params, config.options)
+                variant = variant_label(entry, params)
+                identity = canonical_json({"method": entry.name, "params": params})
+                if key in seen_keys:
+                    raise InputError(f"{where}: repeats the cell {variant!r} of {seen_keys[key]}; remove one of them")
+                if seen_variants.setdefault(variant, identity) != identity:
+                    raise InputError(f"{where}: variant name {variant!r} is used twice; give the entries distinct labels")
+                seen_keys[key] = where
+                cells.append(Cell(spec=spec, method=entry.name, params=params, variant=variant, key=key,
+                                  options=config.options))
+    return cells
+
+
+def skip_reason(cell: Cell) -> str | None:
+    """The method's reason to skip the cell (``Method.invalid_reason``), or ``None``.
+
+    On the digits dataset only image methods run (§5.2's question is about images): a method
+    that does not take images (not an :class:`~gslbench.methods.base.ImageMethod`) is skipped. The
+    built-in methods check ``invalid_reason`` on the paper's 29 x 29 room character, so on the
+    8 x 8 digits it is not asked; the method's own ``fit`` validates its params for the input
+    it is given (a bad value fails the cell with the method's message).
+    """
+    cls = load_method(cell.method)
+    if cell.options.kind == "digits":
+        if not issubclass(cls, ImageMethod):
+            return (f'kind = "digits": {cell.method} is not an image method (it prepares sonar runs, not images); '
+                    "the digits study runs image methods only")
+        return None
+    return cls.invalid_reason(dict(cell.params))

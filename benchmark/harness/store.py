@@ -1,0 +1,163 @@
+"""The results store: ``OUT/results.sqlite`` (stdlib sqlite3) and its CSV export.
+
+Tables: ``results`` and ``runs`` as fixed in :mod:`gslbench.benchmark.harness.schema`, plus ``cells`` (which run
+last wrote each cell, bookkeeping). Only the parent process writes. A cell's rows go in one
+transaction, so a run killed at any moment leaves every cell either complete or absent: a
+rerun skips the complete ones and no row is lost or duplicated (``(cell_key, condition)`` is
+the primary key of ``results``).
+"""
+
+from __future__ import annotations
+
+import csv
+import sqlite3
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+from gslbench.benchmark.harness.schema import RESULT_COLUMNS, RUN_COLUMNS
+
+DB_NAME = "results.sqlite"
+CSV_NAME = "results.csv"
+
+#: row order of the CSV export (and of the report's reader)
+EXPORT_ORDER = ("method", "params", "seed", "condition", "cell_key")
+
+
+def utc_now() -> str:
+    """The current time, ISO 8601 UTC."""
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+class ResultStore:
+    """An open results database in a run's output directory.
+
+    Parameters
+    ----------
+    out : Path
+        The output directory (created if needed); the database is ``out / "results.sqlite"``.
+    """
+
+    def __init__(self, out: Path):
+        out.mkdir(parents=True, exist_ok=True)
+        self.path = out / DB_NAME
+        self.con = sqlite3.connect(self.path, timeout=30)
+        self._create()
+
+    def __enter__(self) -> "ResultStore":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Close the connection (committed cells are on disk already)."""
+        self.con.close()
+
+    def _create(self) -> None:
+        cols = ", ".join(f"{name} {kind}" for name, kind in RESULT_COLUMNS.items())
+        run_cols = ", ".join(f"{name} {kind}" for name, kind in RUN_COLUMNS.items())
+        with self.con:
+            self.con.execute(f"CREATE TABLE IF NOT EXISTS results ({cols}, PRIMARY KEY (cell_key, condition))")
+            self.con.execute(f"CREATE TABLE IF NOT EXISTS runs ({run_cols})")
+            self.con.execute(
+                "CREATE TABLE IF NOT EXISTS cells (cell_key TEXT PRIMARY KEY, status TEXT NOT NULL, "
+                "run_id TEXT NOT NULL, finished_at TEXT NOT NULL)"
+            )
+            # a database written before a column was added to the schema gains it (NULL in old rows)
+            for table, columns in (("results", RESULT_COLUMNS), ("runs", RUN_COLUMNS)):
+                have = {row[1] for row in self.con.execute(f"PRAGMA table_info({table})")}
+                for name, kind in columns.items():
+                    if name not in have:
+                        self.con.execute(f"ALTER TABLE {table} ADD COLUMN {name} {kind.replace(' NOT NULL', '')}")
+
+    # ------------------------------------------------------------------ runs
+    def last_run(self) -> dict[str, Any] | None:
+        """The latest row of ``runs`` as a dict, or ``None`` if this store has none."""
+        cur = self.con.execute("SELECT * FROM runs ORDER BY started_at DESC, rowid DESC LIMIT 1")
+        row = cur.fetchone()
+        return None if row is None else dict(zip([d[0] for d in cur.description], row))
+
+    def start_run(self, run: dict[str, Any]) -> None:
+        """Insert a ``runs`` row (keys of :data:`RUN_COLUMNS`; missing ones are NULL)."""
+        unknown = set(run) - set(RUN_COLUMNS)
+        if unknown:
+            raise ValueError(f"unknown runs columns: {sorted(unknown)}")
+        names = list(run)
+        with self.con:
+            self.con.execute(
+                f"INSERT INTO runs ({', '.join(names)}) VALUES ({', '.join('?' * len(names))})",
+                [run[n] for n in names],
+            )
+
+    def finish_run(self, run_id: str, wall_s: float) -> None:
+        """Record the end of a run that went to completion."""
+        with self.con:
+            self.con.execute("UPDATE runs SET finished_at = ?, wall_s = ? WHERE run_id = ?", (utc_now(), wall_s, run_id))
+
+    # ------------------------------------------------------------------ cells
+    def completed(self, required: dict[str, Sequence[str]]) -> set[str]:
+        """The cells that need no rerun.
+
+        Parameters
+        ----------
+        required : dict
+            Cell key -> the conditions the current config asks of it.
+
+        Returns
+        -------
+        set of str
+            Keys with a ``skipped`` row, or an ``ok`` row for every required condition.
+            Failed cells are never complete: "recorded, never cached".
+        """
+        have: dict[str, dict[str, str]] = {}
+        for key, cond, status in self.con.execute("SELECT cell_key, condition, status FROM results"):
+            have.setdefault(key, {})[cond] = status
+        done = set()
+        for key, conds in required.items():
+            mine = have.get(key, {})
+            if "skipped" in mine.values() or all(mine.get(c) == "ok" for c in conds):
+                done.add(key)
+        return done
+
+    def write_cell(self, cell_key: str, rows: Sequence[dict[str, Any]], conditions: Iterable[str], run_id: str) -> None:
+        """Replace a cell's rows in one transaction.
+
+        The cell's failed or skipped rows and its rows for ``conditions`` (those the current
+        config asks for) are deleted, then ``rows`` inserted; rows of other conditions, written
+        under an earlier config (``--force``), stay.
+        """
+        conds = list(conditions)
+        names = list(RESULT_COLUMNS)
+        with self.con:
+            self.con.execute(
+                f"DELETE FROM results WHERE cell_key = ? AND (status != 'ok' OR condition IN ({', '.join('?' * len(conds))}))",
+                [cell_key, *conds],
+            )
+            self.con.executemany(
+                f"INSERT INTO results ({', '.join(names)}) VALUES ({', '.join('?' * len(names))})",
+                [[row[n] for n in names] for row in rows],
+            )
+            status = "failed" if any(r["status"] == "failed" for r in rows) else rows[0]["status"]
+            self.con.execute(
+                "INSERT OR REPLACE INTO cells (cell_key, status, run_id, finished_at) VALUES (?, ?, ?, ?)",
+                (cell_key, status, run_id, utc_now()),
+            )
+
+    def rows(self) -> list[dict[str, Any]]:
+        """Every ``results`` row as a dict, in :data:`EXPORT_ORDER`."""
+        cur = self.con.execute(f"SELECT * FROM results ORDER BY {', '.join(EXPORT_ORDER)}")
+        names = [d[0] for d in cur.description]
+        return [dict(zip(names, row)) for row in cur]
+
+    def export_csv(self, path: Path) -> int:
+        """Write every ``results`` row to ``path`` (NULL as an empty field); return the row count."""
+        rows = self.rows()
+        tmp = path.with_name(path.name + ".tmp")
+        with tmp.open("w", newline="", encoding="utf-8") as f:
+            writer = csv.writer(f)
+            writer.writerow(RESULT_COLUMNS)
+            for row in rows:
+                writer.writerow(["" if row[n] is None else row[n] for n in RESULT_COLUMNS])
+        tmp.replace(path)
+        return len(rows)

@@ -1,0 +1,1 @@
+"""``gslbench perf``: speed benchmarks, ratios measured side by side in one run."""

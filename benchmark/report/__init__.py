@@ -1,0 +1,1 @@
+"""The markdown report: data, tables, figures and sections, written by ``writer``."""

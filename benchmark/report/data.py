@@ -1,0 +1,374 @@
+"""The results database read into pandas frames, and the aggregates the report shows.
+
+Row semantics (``gslbench.benchmark.harness.schema``): one row per (cell, condition). ``condition == "test"``
+rows are the main result; ``robustness:<axis>=<value>`` rows re-test the trained model at other
+test corruptions (``robustness:none=0``: no corruption at all). A *variant* is a (method, params)
+pair; its figures are aggregated over seeds.
+
+Confidence intervals: the half-width of the two-sided 95 % Student-t interval of the mean over
+seeds (``scipy.stats.t``, n - 1 degrees of freedom). With a single seed there is no spread to
+estimate, so the half-width is NaN (shown as "n/a"), never 0.
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+import json
+import math
+import sqlite3
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from gslbench.datasets.errors import InputError
+from gslbench.methods.base import load_method, method_parameters
+
+from gslbench.benchmark.harness.schema import RESULT_COLUMNS
+
+#: robustness axis -> the ``results`` column holding its test value (corruption, heading, furniture)
+AXIS_COLUMNS: dict[str, str] = {
+    "sonar": "test_sonar",
+    "rotation_deg": "test_rotation_deg",
+    "translation": "test_translation",
+    "start_heading_error_deg": "start_heading_error_deg",
+    "furniture_shift_m": "test_furniture_shift_m",
+    "furniture_remove": "test_furniture_remove",
+}
+
+#: the corruption axes (the others: heading error and furniture, the open studies of §5.3)
+CORRUPTION_AXIS_NAMES = ("sonar", "rotation_deg", "translation")
+
+#: robustness axis -> readable axis label with its unit
+AXIS_LABELS: dict[str, str] = {
+    "sonar": "sonar corruption C_s (fraction of range)",
+    "rotation_deg": "rotation corruption C_r (degrees per turn)",
+    "translation": "translation corruption C_t (fraction of leg)",
+    "start_heading_error_deg": "initial heading error (degrees, uniform in ±e)",
+    "furniture_shift_m": "furniture moved by up to (metres)",
+    "furniture_remove": "probability of removing each obstacle",
+}
+
+#: columns added with the open studies: NULL in a rooms row written before them means the default 0
+_LATER_ZERO_COLUMNS = ("test_furniture_shift_m", "test_furniture_remove")
+
+
+@dataclass
+class ReportData:
+    """Everything the report reads from a results directory.
+
+    Attributes
+    ----------
+    results_dir : Path
+        The directory holding ``results.sqlite``.
+    results : DataFrame
+        Every row of table ``results``, in a deterministic order.
+    runs : DataFrame
+        Every row of table ``runs`` (empty when the table is absent), oldest first.
+    config : dict
+        The parsed ``config_json`` of the latest run (``{}`` when there is none).
+    """
+
+    results_dir: Path
+    results: pd.DataFrame
+    runs: pd.DataFrame
+    config: dict[str, Any]
+
+    @property
+    def kind(self) -> str:
+        """The latest run's dataset: ``"rooms"`` (the paper's) or ``"digits"`` (§5.2 study)."""
+        return str(self.config.get("dataset", {}).get("kind", "rooms"))
+
+    @property
+    def ok_test(self) -> pd.DataFrame:
+        """The successful main-result rows (``condition == "test"``, ``status == "ok"``)."""
+        r = self.results
+        return r[(r["condition"] == "test") & (r["status"] == "ok")]
+
+    def configured_methods(self) -> list[str]:
+        """Method names in the latest run's config, in config order, without duplicates."""
+        names = [m.get("name") for m in self.config.get("method", []) if isinstance(m, dict)]
+        return list(dict.fromkeys(n for n in names if isinstance(n, str)))
+
+    def method_order(self) -> list[str]:
+        """Configured methods first (config order), then any other method in the results, sorted."""
+        configured = self.configured_methods()
+        others = sorted(set(self.results["method"]) - set(configured))
+        return configured + others
+
+
+def load_report_data(results_dir: Path) -> ReportData:
+    """Read ``results_dir/results.sqlite`` (tables ``results`` and ``runs``).
+
+    Raises
+    ------
+    InputError
+        If the database or its ``results`` table is missing.
+    """
+    db = Path(results_dir) / "results.sqlite"
+    if not db.is_file():
+        raise InputError(f"{db}: no results database; run `gslbench run CONFIG --out {results_dir}` first")
+    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+    try:
+        tables = {row[0] for row in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+        if "results" not in tables:
+            raise InputError(f"{db}: no table 'results'; it is not a gslbench results database")
+        results = pd.read_sql("SELECT * FROM results", con)
+        runs = (pd.read_sql("SELECT * FROM runs ORDER BY started_at, run_id", con) if "runs" in tables
+                else pd.DataFrame())
+    finally:
+        con.close()
+    for column in RESULT_COLUMNS:  # a database written before a column existed: NULL, as the store migrates it
+        if column not in results:
+            results[column] = None
+    results = results.sort_values(["method", "params", "seed", "condition", "cell_key"], kind="stable")
+    rooms_rows = results["dataset_kind"].isna() | (results["dataset_kind"] == "rooms")
+    for column in _LATER_ZERO_COLUMNS:
+        results.loc[rooms_rows & results[column].isna(), column] = 0.0
+    config: dict[str, Any] = {}
+    if len(runs) and isinstance(runs["config_json"].iloc[-1], str):
+        config = json.loads(runs["config_json"].iloc[-1])
+    return ReportData(results_dir=Path(results_dir), results=results.reset_index(drop=True), runs=runs, config=config)
+
+
+def mean_ci(values: Any) -> tuple[float, float]:
+    """Mean and 95 % Student-t confidence half-width of ``values`` (NaN half-width for one value)."""
+    x = np.asarray(values, dtype=np.float64)
+    x = x[~np.isnan(x)]
+    if len(x) == 0:
+        return math.nan, math.nan
+    if len(x) == 1:
+        return float(x[0]), math.nan
+    half = stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))
+    return float(x.mean()), float(half)
+
+
+@functools.lru_cache(maxsize=None)
+def method_defaults(method: str) -> tuple[tuple[str, Any], ...]:
+    """The registered method's constructor defaults (empty when it cannot be loaded)."""
+    try:
+        cls = load_method(method)
+    except (KeyError, ImportError, AttributeError):
+        return ()
+    return tuple((k, v) for k, v in method_parameters(cls).items() if v is not inspect.Parameter.empty)
+
+
+def effective_params(method: str, params_json: str) -> dict[str, Any]:
+    """A variant's params with the method's defaults filled in (e.g. ``fine_shift`` when the config omits it)."""
+    return dict(method_defaults(method)) | json.loads(params_json)
+
+
+def params_sort_key(params_json: str) -> tuple:
+    """A total order on canonical params JSON: numbers numerically, everything else as text."""
+    items = json.loads(params_json).items() if params_json else ()
+    key = []
+    for name, value in sorted(items):
+        if isinstance(value, (bool, int, float)):
+            key.append((name, 0, float(value), ""))
+        else:
+            key.append((name, 1, 0.0, json.dumps(value, sort_keys=True)))
+    return tuple(key)
+
+
+def summary(data: ReportData) -> pd.DataFrame:
+    """One row per variant: accuracy over seeds and cost, from the successful ``test`` rows.
+
+    Columns: ``method, params, variant, seeds`` (successful), ``not_ok`` (failed or skipped seeds),
+    ``accuracy_pct, accuracy_ci, misclass_pct,
+    connections_min, connections_max, free_min, free_max, prepare_ms, prepare_train_ms, train_s,
+    predict_ms``. Accuracies are in percent; times are means over seeds; the prediction time per
+    set is ``1000 * predict_s / n_test``.
+    """
+    r = data.results
+    not_ok = r[(r["condition"] == "test") & (r["status"] != "ok")].groupby(["method", "params"]).size()
+    rows = []
+    for (method, params), g in data.ok_test.groupby(["method", "params"], sort=False):
+        acc, ci = mean_ci(100.0 * g["accuracy"])
+        rows.append({
+            "method": method, "params": params, "variant": sorted(g["variant"])[0], "seeds": len(g),
+            "not_ok": int(not_ok.get((method, params), 0)),
+            "accuracy_pct": acc, "accuracy_ci": ci, "misclass_pct": 100.0 - acc,
+            "connections_min": g["connections"].min(), "connections_max": g["connections"].max(),
+            "free_min": g["free_parameters"].min(), "free_max": g["free_parameters"].max(),
+            "prepare_ms": g["prepare_ms_per_set"].mean(), "prepare_train_ms": g["prepare_train_ms_per_set"].mean(),
+            "train_s": g["train_s"].mean(), "predict_ms": (1000.0 * g["predict_s"] / g["n_test"]).mean(),
+        })
+    frame = pd.DataFrame(rows, columns=[
+        "method", "params", "variant", "seeds", "not_ok", "accuracy_pct", "accuracy_ci", "misclass_pct",
+        "connections_min", "connections_max", "free_min", "free_max", "prepare_ms", "prepare_train_ms",
+        "train_s", "predict_ms",
+    ])
+    order = {m: i for i, m in enumerate(data.method_order())}
+    keys = [(order.get(m, len(order)), m, params_sort_key(p)) for m, p in zip(frame["method"], frame["params"])]
+    return frame.iloc[sorted(range(len(frame)), key=keys.__getitem__)].reset_index(drop=True)
+
+
+def best_variants(table: pd.DataFrame) -> pd.DataFrame:
+    """The best variant of each method: highest mean test accuracy (ties: fewest connections, then label)."""
+    ranked = table.assign(_c=table["connections_max"].fillna(np.inf)).sort_values(
+        ["accuracy_pct", "_c", "variant"], ascending=[False, True, True], kind="stable"
+    )
+    best = ranked.drop_duplicates("method").drop(columns="_c")
+    order = {m: i for i, m in enumerate(table["method"].drop_duplicates())}
+    return best.sort_values("method", key=lambda s: s.map(order), kind="stable").reset_index(drop=True)
+
+
+def parse_condition(condition: str) -> tuple[str, float] | None:
+    """``"robustness:<axis>=<value>"`` -> (axis, value); ``None`` for any other condition."""
+    if not condition.startswith("robustness:") or "=" not in condition:
+        return None
+    axis, value = condition[len("robustness:"):].split("=", 1)
+    try:
+        return axis, float(value)
+    except ValueError:
+        return None
+
+
+def robustness(data: ReportData, variants: pd.DataFrame) -> pd.DataFrame:
+    """Accuracy vs test corruption on each axis, for the given variants (rows of :func:`summary`).
+
+    A point's x is the row's own test corruption on that axis (e.g. ``test_rotation_deg``). The
+    ``robustness:<axis>=…`` rows give the curve; a ``test`` or ``robustness:none=0`` row lies on
+    the same curve when its other two axes equal the sweep's (the runner varies one axis from the
+    test corruption, so the ``test`` row is the point at the test level), and is added at an x
+    the sweep lacks.
+
+    Returns
+    -------
+    DataFrame
+        Columns ``axis, x, method, variant, accuracy_pct, accuracy_ci, seeds``, sorted by axis, variant, x.
+    """
+    r = data.results[data.results["status"] == "ok"]
+    r = r.assign(_axis=[p[0] if p else None for p in r["condition"].map(parse_condition)])
+    rows = []
+    for _, v in variants.iterrows():
+        mine = r[(r["method"] == v["method"]) & (r["params"] == v["params"])]
+        for axis, column in AXIS_COLUMNS.items():
+            own = mine[mine["_axis"] == axis]
+            if own.empty:
+                continue
+            points = [own]
+            held = {c: set(own[c].astype(float)) for a, c in AXIS_COLUMNS.items() if a != axis}
+            if all(len(values) == 1 for values in held.values()):
+                for condition in ("test", "robustness:none=0"):
+                    extra = mine[mine["condition"] == condition]
+                    for c, values in held.items():
+                        extra = extra[extra[c].astype(float) == next(iter(values))]
+                    points.append(extra)
+            frame = pd.concat(points).assign(_x=lambda f: f[column].astype(float))
+            frame = frame.drop_duplicates(["seed", "_x"], keep="first")  # the sweep's own row first
+            for x, g in frame.groupby("_x", sort=True):
+                acc, ci = mean_ci(100.0 * g["accuracy"])
+                rows.append({"axis": axis, "x": float(x), "method": v["method"], "variant": v["variant"],
+                             "accuracy_pct": acc, "accuracy_ci": ci, "seeds": len(g)})
+    return pd.DataFrame(rows, columns=["axis", "x", "method", "variant", "accuracy_pct", "accuracy_ci", "seeds"])
+
+
+def other_axes(data: ReportData, axis: str) -> dict[str, list[float]]:
+    """The distinct values of the *other* axes in the ``robustness:<axis>=…`` rows.
+
+    The three corruption axes always; heading error and furniture only where not all 0.
+    """
+    r = data.results[data.results["condition"].str.startswith(f"robustness:{axis}=")]
+    values = {a: sorted(set(r[c].dropna().astype(float))) for a, c in AXIS_COLUMNS.items() if a != axis}
+    return {a: v for a, v in values.items() if a in CORRUPTION_AXIS_NAMES or any(x != 0 for x in v)}
+
+
+def clean_accuracy(data: ReportData, method: str, params: str) -> tuple[float, float]:
+    """Mean accuracy (%) and CI of a variant at no test corruption (``robustness:none=0``); NaN if absent."""
+    r = data.results
+    g = r[(r["method"] == method) & (r["params"] == params) & (r["condition"] == "robustness:none=0")
+          & (r["status"] == "ok")]
+    return mean_ci(100.0 * g["accuracy"])
+
+
+def confusion(data: ReportData, method: str, params: str) -> tuple[list[str], np.ndarray] | None:
+    """Confusion counts of a variant's successful test rows, summed over seeds (trained rooms only).
+
+    Returns
+    -------
+    rooms : list of str
+        Class names (label order) of the first row.
+    counts : ndarray of shape (n_rooms, n_rooms), int
+        ``counts[i, j]``: test sets of room i predicted as room j.
+    None
+        When no row of the variant stores its labels.
+    """
+    t = data.ok_test
+    g = t[(t["method"] == method) & (t["params"] == params)]
+    g = g[g["rooms"].notna() & g["y_true"].notna() & g["y_pred"].notna()]
+    if g.empty:
+        return None
+    rooms: list[str] = json.loads(g["rooms"].iloc[0])
+    counts = np.zeros((len(rooms), len(rooms)), dtype=np.int64)
+    for y_true, y_pred in zip(g["y_true"], g["y_pred"]):
+        t, p = np.asarray(json.loads(y_true), int), np.asarray(json.loads(y_pred), int)
+        known = t >= 0  # -1: a room the model was not trained on (its own section)
+        np.add.at(counts, (t[known], p[known]), 1)
+    return rooms, counts
+
+
+def test_levels(data: ReportData) -> dict[str, float]:
+    """The test corruption of the main ``test`` rows on each axis (when it is one value)."""
+    levels = {}
+    for axis, column in AXIS_COLUMNS.items():
+        values = set(data.ok_test[column].dropna().astype(float))
+        if len(values) == 1:
+            levels[axis] = values.pop()
+    return levels
+
+
+def axis_costs(curves: pd.DataFrame, levels: dict[str, float]) -> pd.DataFrame:
+    """How many accuracy points each corruption axis costs, averaged over the curves' variants.
+
+    For each axis and variant: the drop from the lowest tested corruption ``x0`` to the largest
+    ``x_max``, and (by linear interpolation) from ``x0`` to the main test condition's level on
+    that axis, when ``x0`` is below that level and the sweep reaches it.
+
+    Returns
+    -------
+    DataFrame
+        Columns ``axis, x0, x_max, drop_max, level, drop_level`` (points of accuracy; NaN when
+        not covered), largest cost first: by ``drop_level`` when every axis has one and starts at
+        0 (the axes are then compared over the same span, 0 to the level the main result was
+        tested at), else by ``drop_max``.
+    """
+    rows = []
+    for axis, g in curves.groupby("axis", sort=False):
+        drops_max, drops_level = [], []
+        x0, x_max, level = g["x"].min(), g["x"].max(), levels.get(axis, math.nan)
+        for _, v in g.groupby("variant", sort=False):
+            v = v.sort_values("x")
+            base = v["accuracy_pct"].iloc[0]
+            drops_max.append(base - v["accuracy_pct"].iloc[-1])
+            if v["x"].iloc[0] < level <= v["x"].iloc[-1]:
+                drops_level.append(base - float(np.interp(level, v["x"], v["accuracy_pct"])))
+        rows.append({"axis": axis, "x0": x0, "x_max": x_max, "drop_max": float(np.mean(drops_max)),
+                     "level": level, "drop_level": float(np.mean(drops_level)) if drops_level else math.nan})
+    frame = pd.DataFrame(rows, columns=["axis", "x0", "x_max", "drop_max", "level", "drop_level"])
+    return frame.sort_values("drop_level" if level_basis(frame) else "drop_max", ascending=False,
+                             kind="stable").reset_index(drop=True)
+
+
+def level_basis(costs: pd.DataFrame) -> bool:
+    """Whether :func:`axis_costs` compares the axes from 0 to the main test level."""
+    return bool(len(costs)) and bool(costs["drop_level"].notna().all()) and bool((costs["x0"] == 0).all())
+
+
+def pareto(table: pd.DataFrame) -> pd.DataFrame:
+    """Variants not beaten by another that is both more accurate and smaller (known sizes only).
+
+    Sorted by connections, smallest first.
+    """
+    sized = table[table["connections_max"].notna()].sort_values(
+        ["connections_max", "accuracy_pct"], ascending=[True, False], kind="stable")
+    keep, best = [], -math.inf
+    for i, acc in zip(sized.index, sized["accuracy_pct"]):
+        if acc > best:
+            keep.append(i)
+            best = acc
+    return sized.loc[keep]

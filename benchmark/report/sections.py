@@ -1,0 +1,336 @@
+"""The report's result sections: each a function ``(ctx) -> markdown | None`` (``None``: no data for it).
+
+A section's markdown starts with its ``## Title`` line and writes its own figures through
+:meth:`gslbench.benchmark.report.context.ReportContext.figure`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Iterable
+
+import pandas as pd
+
+from gslbench.benchmark.report import paper_figures as paper
+from gslbench.benchmark.report import data as rd
+from gslbench.benchmark.report import figures as figs
+from gslbench.benchmark.report import tables as tables
+from gslbench.benchmark.report.context import ReportContext, fmt_value
+from gslbench.benchmark.report.tables import num, pct, signed
+
+
+def headline(ctx: ReportContext) -> str:
+    """At a glance: the best method, its accuracy, its cost, how it holds at the largest corruption."""
+    lines = ["## Headline", ""]
+    problems = _problem_summary(ctx)
+    if ctx.table.empty:
+        lines.append("- **No successful result** in the database.")
+    else:
+        top = ctx.ranked.iloc[0]
+        n_test = ctx.n_test(top["method"], top["params"])
+        on = f"the {n_test} test sets" if n_test else "the test sets"
+        lines.append(f"- **Best: {top['variant']}** — {pct(top['accuracy_pct'], top['accuracy_ci'])} % accuracy on "
+                     f"{on} (mean ± 95 % CI over {top['seeds']} seed{'s' if top['seeds'] > 1 else ''}).")
+        lines.append(f"- **Its cost:** {tables.count(top['connections_min'], top['connections_max'])} connections, "
+                     f"{num(top['prepare_ms'])} ms preprocessing and {num(top['predict_ms'])} ms prediction per "
+                     f"test set, {num(top['train_s'])} s training.")
+        held = _largest_corruption(ctx, top["variant"])
+        if held:
+            lines.append(f"- **Under the largest tested corruption** (one axis at a time): {held}.")
+        if len(ctx.best) > 1:
+            each = " · ".join(f"{r['variant']} {pct(r['accuracy_pct'], r['accuracy_ci'])} %"
+                              for _, r in ctx.best.iterrows())
+            lines.append(f"- **Best of each method:** {each}.")
+        sentence = tables.paper_sentence(ctx.table) if ctx.data.kind == "rooms" else None  # the paper's rooms only
+        if sentence:
+            lines.append(f"- **Paper:** {sentence}; see [Paper vs measured](#paper-vs-measured).")
+    if problems:
+        lines.append(f"- **Problems:** {problems}; see [Missing / failed](#missing--failed).")
+    return "\n".join(lines)
+
+
+def _largest_corruption(ctx: ReportContext, variant: str) -> str:
+    c = ctx.curves[ctx.curves["variant"] == variant]
+    parts = []
+    for axis, g in c.groupby("axis", sort=False):
+        g = g.sort_values("x")
+        first, last = g.iloc[0], g.iloc[-1]
+        parts.append(f"{axis} {fmt_value(last['x'])} → {last['accuracy_pct']:.2f} % "
+                     f"(at {fmt_value(first['x'])}: {first['accuracy_pct']:.2f} %)")
+    return "; ".join(parts)
+
+
+def _problem_summary(ctx: ReportContext) -> str:
+    r = ctx.data.results
+    parts = []
+    missing = _missing_methods(ctx)
+    if missing:
+        parts.append(f"no successful result for {', '.join(missing)}")
+    for status in ("failed", "skipped"):
+        n = r.loc[r["status"] == status, "cell_key"].nunique()
+        if n:
+            parts.append(f"{n} cell{'s' if n > 1 else ''} {status}")
+    return ", ".join(parts)
+
+
+def _missing_methods(ctx: ReportContext) -> list[str]:
+    """Methods (configured or with rows) that have no successful ``test`` row."""
+    done = set(ctx.data.ok_test["method"])
+    return [m for m in ctx.data.method_order() if m not in done]
+
+
+def summary(ctx: ReportContext) -> str | None:
+    """Section 1: accuracy ± CI, misclassification, size and time, per method and variant."""
+    if ctx.table.empty:
+        return None
+    t = ctx.data.ok_test
+    sizes = f"{_vals(t['n_train'])} training and {_vals(t['n_test'])} test sets"
+    if ctx.data.kind == "digits":
+        main = (f"The main result (condition `test`): scikit-learn's handwritten digits ({sizes}, i.e. images, "
+                "per seed; see [Open study: handwritten digits](#open-study-handwritten-digits)).")
+    else:
+        setting = []
+        for split in ("train", "test"):
+            s, r, c = (_vals(t[f"{split}_{a}"]) for a in ("sonar", "rotation_deg", "translation"))
+            setting.append(f"C_s = {s}, C_r = {r}°, C_t = {c}")
+        main = f"The main result (condition `test`): trained at {setting[0]}, tested at {setting[1]} ({sizes} per seed)."
+        if t["unknown_rooms"].notna().any():
+            main += (" Rooms withheld from training (see [Open study: unknown room](#open-study-unknown-room)) are "
+                     "left out of the accuracy: it is over the test sets of trained rooms.")
+    return "\n".join([
+        "## Summary", "",
+        main,
+        "Accuracy is the mean over seeds ± the half-width of the 95 % Student-t confidence interval "
+        "(n − 1 degrees of freedom; `n/a` with a single seed). Misclassification = 100 − accuracy. "
+        "Connections are weights between neurons, biases excluded (the paper's synapse count); free parameters "
+        "include biases; a range means the count varies over seeds. Times are means over seeds; prediction "
+        "ms/set = 1000 · predict_s / n_test.", "",
+        tables.summary_markdown(ctx.table),
+    ])
+
+
+def _vals(values: Iterable[float]) -> str:
+    """The distinct values of a column or list, sorted, as ``a / b`` ("n/a" when none)."""
+    distinct = sorted({float(v) for v in values if pd.notna(v)})
+    return " / ".join(fmt_value(v) for v in distinct) if distinct else "n/a"
+
+
+def paper_vs_measured(ctx: ReportContext) -> str | None:
+    """Section 2: the paper's figures beside ours, and why they differ (the paper's rooms only)."""
+    if ctx.table.empty or ctx.data.kind != "rooms":
+        return None
+    return "\n".join([
+        "## Paper vs measured", "",
+        f"The paper reports one run on {paper.PAPER_TEST_SETS} test sets (96.67 % = 174/180, 98.89 % = 178/180: "
+        "one test set is 0.56 points); we report the mean ± 95 % CI over seeds. Differences are measured − paper, "
+        "in percentage points.", "",
+        tables.markdown(tables.paper_comparison(ctx.table)), "",
+        "### Why our figures differ", "",
+        why_differ(ctx),
+    ])
+
+
+def why_differ(ctx: ReportContext) -> str:
+    """A short paragraph, computed from the data where possible, on where the gap to the paper comes from."""
+    parts = ["The paper's ten rooms, its simulator [19-23] and its training schedules are not published in full: "
+             "gslbench re-creates them (DESIGN.md), so its room characters are not the paper's."]
+    rfnn = ctx.table[ctx.table["method"] == "rfnn"]
+    if len(rfnn) and rfnn["accuracy_ci"].notna().any():
+        lo, hi = rfnn["accuracy_ci"].min(), rfnn["accuracy_ci"].max()
+        parts.append(f"Over seeds, the RFNN variants' 95 % CIs are ±{lo:.2f} to ±{hi:.2f} points wide, while the "
+                     f"paper's whole spread over 1-4 features ({paper.RFNN_FLOOR_PCT:.2f}-{paper.RFNN_BEST_PCT:.2f} %) "
+                     "is 4 test sets of one run.")
+    if len(ctx.costs):
+        parts.append(f"Corruption one axis at a time (robustness curves, mean of each method's best variant): "
+                     f"{costliest(ctx)}.")
+    best_rfnn = ctx.best[ctx.best["method"] == "rfnn"]
+    if len(best_rfnn):
+        b = best_rfnn.iloc[0]
+        clean, _ = rd.clean_accuracy(ctx.data, b["method"], b["params"])
+        gap = paper.RFNN_BEST_PCT - b["accuracy_pct"]
+        if not math.isnan(clean):
+            text = (f"Without any test corruption {b['variant']} reaches {clean:.2f} % (test condition: "
+                    f"{b['accuracy_pct']:.2f} %, paper's best {paper.RFNN_BEST_PCT:.2f} %)")
+            if gap > 0 and clean <= b["accuracy_pct"]:
+                text += ": the test corruption explains none of the gap to the paper"
+            elif gap > 0:
+                text += (f": the test corruption accounts for {clean - b['accuracy_pct']:.2f} of the "
+                         f"{gap:.2f} points between us and the paper")
+                if clean < paper.RFNN_BEST_PCT:
+                    text += "; the rest lies in the characters, rooms or training, not in the test noise"
+            parts.append(text + ".")
+    return " ".join(parts)
+
+
+def costliest(ctx: ReportContext) -> str:
+    """Which corruption axis costs most, with every axis's cost, as one phrase (from :attr:`ctx.costs`)."""
+    costs = ctx.costs
+    if rd.level_basis(costs):
+        items = [f"{r['axis']} {signed(-r['drop_level'])} points from 0 to the main test level "
+                 f"{fmt_value(r['level'])} ({signed(-r['drop_max'])} at {fmt_value(r['x_max'])})"
+                 for _, r in costs.iterrows()]
+    else:
+        items = [f"{r['axis']} {signed(-r['drop_max'])} points from {fmt_value(r['x0'])} to {fmt_value(r['x_max'])}"
+                 for _, r in costs.iterrows()]
+    return f"**{costs['axis'].iloc[0]} costs most**; raising one axis at a time changes accuracy by " + "; ".join(items)
+
+
+def figure12(ctx: ReportContext) -> str | None:
+    """Section 3: misclassification vs RFNN features, with error bars (the paper's figure 12; rooms only)."""
+    if ctx.data.kind != "rooms":
+        return None
+    rfnn = ctx.table[ctx.table["method"] == "rfnn"]
+    rows = []
+    for _, r in rfnn.iterrows():
+        params = json.loads(r["params"])
+        features = rd.effective_params("rfnn", r["params"]).get("features")
+        if isinstance(features, list) and len(features) == 1:  # one region (the paper's architecture, §4)
+            features = features[0]
+        if isinstance(features, int) and not isinstance(features, bool):
+            rest = {k: v for k, v in params.items() if k != "features"}
+            rows.append({"features": features, "misclass_pct": r["misclass_pct"], "accuracy_ci": r["accuracy_ci"],
+                         "series": " ".join(["rfnn", *(f"{k}={json.dumps(v)}" for k, v in sorted(rest.items()))])})
+    if not rows:
+        return None
+    frame = pd.DataFrame(rows)
+    caption = (f"Misclassification rate (100 − accuracy, %) of the RFNN on the test sets vs its number of features "
+               f"(paper figure 12, §5): mean over seeds, bars 95 % CI (none: one seed). Dashed: the paper's bound "
+               f"(every architecture below {100 - paper.RFNN_FLOOR_PCT:.2f} %); star: the paper's best "
+               f"({paper.RFNN_BEST_FEATURES} features, {100 - paper.RFNN_BEST_PCT:.2f} %).")
+    image = ctx.figure("fig12_misclassification_vs_features.png", caption, lambda p: figs.figure12(p, frame))
+    return "\n".join(["## Figure 12 equivalent: misclassification vs RFNN features", "", image])
+
+
+def robustness(ctx: ReportContext) -> str | None:
+    """Section 4: accuracy vs test corruption, one panel per axis, one line per method."""
+    curves = ctx.curves
+    if curves.empty:
+        return None
+    held = []
+    for axis in curves["axis"].drop_duplicates():
+        others = ", ".join(f"{a} = {_vals(v)}" for a, v in rd.other_axes(ctx.data, axis).items())
+        held.append(f"{axis}: {others}")
+    caption = ("Accuracy on the test sets vs test corruption, one axis per panel, one line per method (its best "
+               "variant on the main test condition); mean over seeds, bars 95 % CI (lines nudged sideways by 1 % of "
+               "the axis so that bars do not hide each other). The models are trained once, at the training "
+               "corruption, and re-tested. Other axes in the sweep rows: " + "; ".join(held) + ".")
+    clean = [(b["variant"], *rd.clean_accuracy(ctx.data, b["method"], b["params"])) for _, b in ctx.best.iterrows()]
+    none = pd.DataFrame([{"axis": "none (all axes)", "x": 0.0, "variant": v, "accuracy_pct": m, "accuracy_ci": c}
+                         for v, m, c in clean if not math.isnan(m)])
+    wide = pd.concat([curves, none])
+    wide = wide.assign(cell=[pct(m, c) for m, c in zip(wide["accuracy_pct"], wide["accuracy_ci"])])
+    wide = wide.pivot_table(index=["axis", "x"], columns="variant", values="cell", aggfunc="first", sort=False)
+    wide = wide[[v for v in ctx.best["variant"] if v in wide.columns]].reset_index().fillna("—")
+    wide["x"] = wide["x"].map(fmt_value)
+    return "\n".join([
+        "## Robustness", "",
+        ctx.figure("robustness.png", caption, lambda p: figs.robustness_figure(p, curves, ctx.colors)), "",
+        f"Averaged over the methods shown, {costliest(ctx)}. Accuracy % (mean ± 95 % CI):", "",
+        tables.markdown(wide.rename(columns={"axis": "Axis", "x": "Test corruption"})),
+    ])
+
+
+def cost(ctx: ReportContext) -> str | None:
+    """Section 5: accuracy vs synapse count and vs preprocessing time, every variant."""
+    if ctx.table.empty:
+        return None
+    unsized = sorted(set(ctx.table.loc[ctx.table["connections_max"].isna(), "variant"]))
+    caption = ("Accuracy on the test sets vs size (connections, log scale; dashed/dotted: the paper's RFNN 4 "
+               "features and OCR network, §5.2) and vs preprocessing time per test set (log scale); one point per "
+               "variant (colour: method, marker: variant), mean over seeds, bars 95 % CI."
+               + (f" Not drawn on the left (size unknown): {', '.join(unsized)}." if unsized else ""))
+    front = rd.pareto(ctx.table)
+    lines = ["## Cost vs accuracy", "",
+             ctx.figure("cost_vs_accuracy.png", caption, lambda p: figs.cost_figure(p, ctx.table, ctx.colors))]
+    if len(front):
+        steps = " → ".join(f"{r['variant']} ({tables.count(r['connections_min'], r['connections_max'])} connections, "
+                           f"{r['accuracy_pct']:.2f} %)" for _, r in front.iterrows())
+        lines += ["", "Size/accuracy front (each step: the smallest variant more accurate than every smaller one): "
+                  f"{steps}."]
+    return "\n".join(lines)
+
+
+def confusion(ctx: ReportContext) -> str | None:
+    """Section 6: confusion matrices of the best variant of each method, and the most confused rooms (or digits)."""
+    what = "digit" if ctx.data.kind == "digits" else "room"
+    panels, rows = [], []
+    for _, b in ctx.best.iterrows():
+        got = rd.confusion(ctx.data, b["method"], b["params"])
+        if got is None:
+            continue
+        rooms, counts = got
+        seeds = f"{b['seeds']} seed{'s' if b['seeds'] > 1 else ''}"
+        panels.append((f"{b['variant']}\n{b['accuracy_pct']:.1f} % over {seeds}", rooms, counts))
+        off = [(int(counts[i, j]), rooms[i], rooms[j]) for i in range(len(rooms)) for j in range(len(rooms))
+               if i != j and counts[i, j]]
+        off.sort(key=lambda t: (-t[0], t[1], t[2]))
+        worst = ", ".join(f"{a} → {p}: {n}" for n, a, p in off[:3]) or "none"
+        rows.append({"Method": b["method"], "Variant": b["variant"],
+                     "Most confused (true → predicted: test sets)": worst})
+    if not panels:
+        return None
+    caption = (f"Confusion matrices of each method's best variant on the test sets, summed over seeds: row = true "
+               f"{what}, column = predicted {what}, numbers = test sets"
+               + (" (of trained rooms only: the unknown room's are in its own section)."
+                  if ctx.data.ok_test["unknown_rooms"].notna().any() else "."))
+    return "\n".join(["## Confusion matrices", "",
+                      ctx.figure("confusion.png", caption, lambda p: figs.confusion_figure(p, panels, what)), "",
+                      tables.markdown(pd.DataFrame(rows))])
+
+
+def missing_failed(ctx: ReportContext) -> str:
+    """Configured methods without results, failed cells with their errors, skipped cells with their reasons."""
+    lines = ["## Missing / failed", ""]
+    r = ctx.data.results
+    with_rows = set(r["method"])
+    missing = _missing_methods(ctx)
+    for m in missing:
+        if m not in with_rows:
+            lines.append(f"- **{m}**: named in the run's config but has no row at all (not run, or not installed).")
+        else:
+            statuses = r[r["method"] == m].groupby("status")["cell_key"].nunique()
+            lines.append(f"- **{m}**: no successful result ("
+                         + ", ".join(f"{n} cell{'s' if n > 1 else ''} {s}" for s, n in statuses.items()) + ").")
+    failed, skipped = tables.problem_cells(ctx.data, "failed"), tables.problem_cells(ctx.data, "skipped")
+    if not missing and failed.empty and skipped.empty:
+        lines.append("None: every method has results and no cell failed or was skipped.")
+    for title, frame in (("Failed cells", failed), ("Skipped cells", skipped)):
+        if len(frame):
+            lines += ["", f"### {title}", "", tables.markdown(frame)]
+    return "\n".join(lines)
+
+
+def run_facts(ctx: ReportContext) -> str:
+    """Section 8: config, seeds, wall time, machine, package versions, git commit, cell counts."""
+    runs, lines = ctx.data.runs, ["## Run facts", ""]
+    seeds = ctx.data.config.get("dataset", {}).get("seeds")
+    present = sorted(set(int(s) for s in ctx.data.results["seed"]))
+    lines.append(f"- Seeds in the config: {seeds if seeds is not None else 'n/a'}; in the results: {present}.")
+    if runs.empty:
+        lines.append("- No run is recorded in table `runs`.")
+    else:
+        last = runs.iloc[-1]
+        wall = last.get("wall_s")
+        wall_text = "n/a (unfinished)" if wall is None or pd.isna(wall) else f"{wall:,.1f} s ({_hms(wall)})"
+        lines += [f"- Latest run `{last['run_id']}`: started {last['started_at']}, finished "
+                  f"{last.get('finished_at') or 'n/a'}, wall time {wall_text}.",
+                  f"- Execution: {last.get('jobs', 'n/a')} job(s), backend {last.get('backend') or 'n/a'}; "
+                  f"git commit `{last.get('git_commit') or 'n/a'}`."]
+    lines += ["", "### Cells", "", tables.status_counts(ctx.data)]
+    if len(runs) > 1:
+        lines += ["", "### Invocations", "", tables.runs_table(runs)]
+    if len(runs):
+        last = runs.iloc[-1]
+        for title, column, key in (("Machine", "machine", "Property"), ("Package versions", "versions", "Package")):
+            text = last.get(column)
+            table = tables.key_values(text, key)
+            if table:
+                lines += ["", f"### {title}", "", table]
+        lines += ["", "### Config", "", "```toml", str(last["config_toml"]).rstrip(), "```"]
+    return "\n".join(lines)
+
+
+def _hms(seconds: float) -> str:
+    s = int(round(seconds))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"

@@ -1,0 +1,84 @@
+"""``gslbench report DIR``: the markdown report of a results directory, with PNG figures.
+
+The report reads ``DIR/results.sqlite`` and writes ``DIR/report.md`` (or ``--out``) and its
+figures into ``DIR/figures/``. It is a list of section functions, :data:`SECTIONS`, each
+``(ctx) -> markdown | None``: a section returns ``None`` (and is left out) when the data for it are
+absent, so that new studies add a function to the list. The output depends on the database
+only: the same database gives the same markdown and the same PNG bytes.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+from typing import Callable
+
+from gslbench.benchmark.report import sections as sections
+from gslbench.benchmark.report import studies as studies
+from gslbench.benchmark.report.context import ReportContext
+from gslbench.benchmark.report.data import load_report_data
+from gslbench.benchmark.report.gallery import room_characters
+
+Section = Callable[[ReportContext], "str | None"]
+
+#: The report's sections, in order.
+SECTIONS: list[Section] = [
+    sections.headline,
+    sections.summary,
+    sections.paper_vs_measured,
+    sections.figure12,
+    sections.robustness,
+    studies.disorientation,
+    studies.furniture,
+    studies.unknown_room,
+    studies.digits,
+    sections.cost,
+    sections.confusion,
+    room_characters,
+    sections.missing_failed,
+    sections.run_facts,
+]
+
+
+def anchor(title: str) -> str:
+    """GitHub's anchor of a heading: lower case, punctuation dropped, spaces to hyphens."""
+    return re.sub(r"[^\w\- ]", "", title.strip().lower()).replace(" ", "-")
+
+
+def render(ctx: ReportContext, name: str) -> str:
+    """The whole report: title (the config's, else ``name``), description, contents, then every section with data."""
+    title = ctx.data.config.get("title") or name
+    description = ctx.data.config.get("description") or ""
+    parts = [text.strip() for text in (section(ctx) for section in SECTIONS) if text]
+    headings = [p.splitlines()[0].removeprefix("## ") for p in parts]
+    contents = " · ".join(f"[{h}](#{anchor(h)})" for h in headings)
+    head = [f"# gslbench report: {title}", *([description] if description else []), f"Contents: {contents}"]
+    return "\n\n".join([*head, *parts]) + "\n"
+
+
+def write_report(results_dir: Path, out: Path | None = None) -> Path:
+    """Write the markdown report of a results directory and its figures; return the report's path.
+
+    Parameters
+    ----------
+    results_dir : Path
+        A ``gslbench run --out`` directory holding ``results.sqlite``.
+    out : Path, optional
+        The report file (default ``results_dir/report.md``). Figures always go to
+        ``results_dir/figures/``, linked relative to the report.
+
+    Raises
+    ------
+    InputError
+        If ``results_dir`` holds no results database.
+    """
+    results_dir = Path(results_dir)
+    out = Path(out) if out is not None else results_dir / "report.md"
+    data = load_report_data(results_dir)
+    figures_dir = results_dir / "figures"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    link = Path(os.path.relpath(figures_dir.resolve(), out.parent.resolve())).as_posix()
+    ctx = ReportContext(data=data, figures_dir=figures_dir, figures_link=link)
+    out.write_text(render(ctx, results_dir.resolve().name), encoding="utf-8")
+    return out

@@ -1,0 +1,303 @@
+"""The sonar ring: physically plausible echoes, range limits, noise and mapping (paper §2.2).
+
+Echo model (after Kuc [24], Barshan & Kuc [1] and the Polaroid 6500 data [33]):
+
+* each transducer's beam is a cone of ``beam_deg`` (default 30 degrees full width), sampled
+  by ``sub_rays`` rays (one ray on the axis when ``beam_deg`` is 0);
+* a sub-ray stops at the first wall or obstacle edge it meets; that *specular* surface echoes
+  only if the sub-ray meets it within ``incidence_cutoff_deg`` of its normal (otherwise the
+  sound is reflected away and the sub-ray returns nothing);
+* corners (every polygon vertex, concave or convex) scatter sound back from any direction:
+  a corner echoes if it lies inside the cone and in line of sight of the transducer. Corners
+  are tested exactly (their bearing against the cone), not by sub-ray sampling;
+* the transducer reports the nearest echo; none, or one outside the Polaroid range
+  [``min_range``, ``max_range``] = [0.15, 10.7] m, gives no point;
+* R_sens = R_calc * (1 + e), e a 6-sigma error of range C_s (§2.2.1);
+* the point is mapped on the transducer axis at R_sens from the *dead-reckoned* pose (§2.2).
+
+The transducers sit at the robot's centre, evenly spaced from its heading.
+
+Speed: one compiled kernel per run loops over firings. Per firing it computes every
+vertex's bearing and every edge's distance once, bins each edge into the angular sectors it
+covers as seen from the robot, and casts each ray only against the edges of its sector,
+skipping those farther than the best hit so far. Rays per second count every sub-ray and
+every corner line-of-sight ray.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from gslbench.datasets.simulator.corruption import six_sigma
+
+#: angular sectors for the per-firing edge culling (measured: see ``gslbench perf simulator``)
+N_SECTORS = 64
+
+
+@dataclass(frozen=True)
+class RoomGeometry:
+    """A room flattened for the kernels.
+
+    Attributes
+    ----------
+    segs : ndarray of shape (n_segments, 4)
+        Edges ``x0, y0, x1, y1``.
+    normals : ndarray of shape (n_segments, 2)
+        Unit normals of the edges.
+    seg_vertex : ndarray of shape (n_segments, 2), int64
+        Indices into ``verts`` of each edge's two ends.
+    verts : ndarray of shape (n_vertices, 2)
+        Corners.
+    """
+
+    segs: np.ndarray
+    normals: np.ndarray
+    seg_vertex: np.ndarray
+    verts: np.ndarray
+
+    @classmethod
+    def from_polygons(cls, polygons: list[np.ndarray]) -> "RoomGeometry":
+        """Geometry of a boundary polygon and obstacle polygons."""
+        verts = np.vstack(polygons).astype(np.float64)
+        seg_vertex, start = [], 0
+        for p in polygons:
+            idx = np.arange(len(p)) + start
+            seg_vertex.append(np.column_stack([idx, np.roll(idx, -1)]))
+            start += len(p)
+        sv = np.vstack(seg_vertex).astype(np.int64)
+        segs = np.hstack([verts[sv[:, 0]], verts[sv[:, 1]]])
+        d = segs[:, 2:] - segs[:, :2]
+        normals = np.column_stack([-d[:, 1], d[:, 0]]) / np.hypot(d[:, 0], d[:, 1])[:, None]
+        return cls(segs, normals, sv, verts)
+
+
+def ring_offsets(transducers: int) -> np.ndarray:
+    """Bearing of each transducer axis relative to the robot heading, shape (transducers,)."""
+    return 2.0 * np.pi * np.arange(transducers) / transducers
+
+
+def cone_offsets(beam_deg: float, sub_rays: int) -> np.ndarray:
+    """Bearings of the sub-rays relative to the axis, evenly spread over the cone."""
+    if beam_deg == 0 or sub_rays == 1:
+        return np.zeros(1)
+    half = np.radians(beam_deg) / 2.0
+    return np.linspace(-half, half, sub_rays)
+
+
+@numba.njit(cache=True)
+def _nearest(ox, oy, dx, dy, segs, dmin, items, q, count, skip_a, skip_b, limit):
+    """Nearest edge hit closer than ``limit`` along a unit ray, among ``items[q, :count]``.
+
+    Edges whose distance from the origin (``dmin``) is no less than the best hit so far are
+    skipped without an intersection test. Edges ``skip_a`` and ``skip_b`` are ignored.
+    Returns ``(t, edge)``, ``(inf, -1)`` if none.
+    """
+    best_t, best_s = limit, -1
+    for k in range(count):
+        s = items[q, k]
+        if dmin[s] >= best_t:  # cannot be nearer than the best hit so far
+            continue
+        if s == skip_a or s == skip_b:
+            continue
+        ex, ey = segs[s, 2] - segs[s, 0], segs[s, 3] - segs[s, 1]
+        denom = dx * ey - dy * ex
+        if denom == 0.0:
+            continue
+        wx, wy = segs[s, 0] - ox, segs[s, 1] - oy
+        tn = wx * ey - wy * ex
+        un = wx * dy - wy * dx
+        if denom < 0.0:
+            denom, tn, un = -denom, -tn, -un
+        # hit when 0 <= u <= 1 and 0 < t < best_t, with t = tn / denom, u = un / denom
+        if un < 0.0 or un > denom or tn <= 1e-12 * denom or tn >= best_t * denom:
+            continue
+        best_t, best_s = tn / denom, s
+    if best_s < 0:
+        return np.inf, -1
+    return best_t, best_s
+
+
+@numba.njit(cache=True)
+def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad, min_range, max_range, n_sectors):
+    """True ranges R_calc of every transducer at every firing (NaN: no echo in range).
+
+    Parameters
+    ----------
+    poses : ndarray of shape (n_firings, 3)
+        Actual x, y, heading of each firing.
+    ring : ndarray of shape (n_transducers,)
+        Axis bearings relative to the heading, in [0, 2 pi).
+    cone : ndarray of shape (n_sub,)
+        Sub-ray bearings relative to the axis (their extreme values are the cone's edges).
+    segs, normals, seg_vertex, verts
+        :class:`RoomGeometry` arrays.
+    cutoff_rad : float
+        Incidence-angle cutoff of specular echoes.
+    min_range, max_range : float
+    n_sectors : int
+        Angular sectors of the edge culling.
+
+    Returns
+    -------
+    ranges : ndarray of shape (n_firings, n_transducers)
+    rays : int
+        Rays cast (sub-rays plus corner line-of-sight rays).
+    """
+    n_f, n_t, n_sub = poses.shape[0], ring.shape[0], cone.shape[0]
+    n_s, n_v = segs.shape[0], verts.shape[0]
+    half = max(abs(cone[0]), abs(cone[-1]))
+    cos_cut = np.cos(cutoff_rad)
+    two_pi = 2.0 * np.pi
+    per_rad = n_sectors / two_pi
+    pad = 1e-9
+    out = np.full((n_f, n_t), np.nan)
+    # sub-ray bearings relative to the heading: unit vectors and sector offsets (made >= 0)
+    n_r = n_t * n_sub
+    rel_c = np.empty(n_r)
+    rel_s = np.empty(n_r)
+    rel_sec = np.empty(n_r)
+    for i in range(n_t):
+        for j in range(n_sub):
+            a = ring[i] + cone[j]
+            rel_c[i * n_sub + j] = np.cos(a)
+            rel_s[i * n_sub + j] = np.sin(a)
+            rel_sec[i * n_sub + j] = (a % two_pi) * per_rad
+    sec_count = np.zeros(n_sectors, dtype=np.int64)
+    sec_items = np.empty((n_sectors, n_s), dtype=np.int64)
+    dmin = np.empty(n_s)
+    v_ang = np.empty(n_v)
+    v_dist = np.empty(n_v)
+    best = np.empty(n_t)
+    v_first = np.full(n_v, -1, dtype=np.int64)  # the two edges ending at each vertex
+    v_second = np.full(n_v, -1, dtype=np.int64)
+    for s in range(n_s):
+        for e in range(2):
+            v = seg_vertex[s, e]
+            if v_first[v] < 0:
+                v_first[v] = s
+            else:
+                v_second[v] = s
+    rays = 0
+    for f in range(n_f):
+        ox, oy, heading = poses[f, 0], poses[f, 1], poses[f, 2]
+        ch, sh = np.cos(heading), np.sin(heading)
+        h_sec = (heading % two_pi) * per_rad
+        for v in range(n_v):
+            vx, vy = verts[v, 0] - ox, verts[v, 1] - oy
+            v_ang[v] = np.arctan2(vy, vx)
+            v_dist[v] = np.hypot(vx, vy)
+        for s in range(n_s):  # distance of each edge from the robot
+            ax, ay = segs[s, 0] - ox, segs[s, 1] - oy
+            ex, ey = segs[s, 2] - segs[s, 0], segs[s, 3] - segs[s, 1]
+            t = min(1.0, max(0.0, -(ax * ex + ay * ey) / (ex * ex + ey * ey)))
+            dmin[s] = np.hypot(ax + t * ex, ay + t * ey)
+        # bin every edge into the sectors its angular extent covers
+        sec_count[:] = 0
+        for s in range(n_s):
+            a0, a1 = v_ang[seg_vertex[s, 0]], v_ang[seg_vertex[s, 1]]
+            span = (a1 - a0 + np.pi) % two_pi - np.pi
+            lo = a0 if span >= 0 else a1
+            k0 = int(((lo - pad) % two_pi) * per_rad)
+            k_n = int((abs(span) + 2 * pad) * per_rad) + 2
+            for k in range(min(k_n, n_sectors)):
+                q = (k0 + k) % n_sectors
+                sec_items[q, sec_count[q]] = s
+                sec_count[q] += 1
+        # specular echoes: nearest valid sub-ray of each beam
+        for i in range(n_t):
+            b = np.inf
+            for j in range(n_sub):
+                r = i * n_sub + j
+                dx, dy = rel_c[r] * ch - rel_s[r] * sh, rel_s[r] * ch + rel_c[r] * sh
+                q = int(h_sec + rel_sec[r]) % n_sectors
+                t, s = _nearest(ox, oy, dx, dy, segs, dmin, sec_items, q, sec_count[q], -1, -1, b)
+                rays += 1
+                if s >= 0 and abs(dx * normals[s, 0] + dy * normals[s, 1]) >= cos_cut:
+                    b = t
+            best[i] = b
+        # corners: in range, in line of sight (its own two edges cannot hide it), inside a cone
+        if half > 0.0:
+            for v in range(n_v):
+                d = v_dist[v]
+                if d < min_range or d > max_range:
+                    continue
+                q = int((v_ang[v] % two_pi) * per_rad) % n_sectors
+                dx, dy = (verts[v, 0] - ox) / d, (verts[v, 1] - oy) / d
+                t, _ = _nearest(ox, oy, dx, dy, segs, dmin, sec_items, q, sec_count[q], v_first[v], v_second[v], d)
+                rays += 1
+                if t != np.inf:
+                    continue
+                bearing = (v_ang[v] - heading) % two_pi  # in [0, 2 pi), as the ring
+                for i in range(n_t):
+                    off = bearing - ring[i]
+                    if off > np.pi:
+                        off -= two_pi
+                    elif off < -np.pi:
+                        off += two_pi
+                    if abs(off) <= half + 1e-12 and d < best[i]:
+                        best[i] = d
+        for i in range(n_t):
+            if min_range <= best[i] <= max_range:
+                out[f, i] = best[i]
+    return out, rays
+
+
+@numba.njit(cache=True)
+def map_points(ranges, poses_true, poses_dr, ring, c_sonar, key):
+    """Corrupt the ranges and map them from the dead-reckoned poses (§2.2, §2.2.1).
+
+    Parameters
+    ----------
+    ranges : ndarray of shape (n_firings, n_transducers)
+        R_calc, NaN where no echo.
+    poses_true, poses_dr : ndarray of shape (n_firings, 3)
+        Actual and dead-reckoned poses of the firings.
+    ring : ndarray of shape (n_transducers,)
+    c_sonar : float
+        C_s.
+    key : uint64
+        Sonar noise stream: draw ``f * n_transducers + i`` corrupts transducer i of firing f.
+
+    Returns
+    -------
+    points : ndarray of shape (n_points, 2)
+        Mapped points: dead-reckoned pose, R_sens on the axis.
+    points_true : ndarray of shape (n_points, 2)
+        The same echoes without corruption: actual pose, R_calc on the axis.
+    point_pose : ndarray of shape (n_points,)
+        Firing (row of the pose arrays) of each point.
+    sensed, calc : ndarray of shape (n_points,)
+        R_sens and R_calc of each point.
+    transducer : ndarray of shape (n_points,)
+    """
+    n_f, n_t = ranges.shape
+    n = 0
+    for f in range(n_f):
+        for i in range(n_t):
+            if not np.isnan(ranges[f, i]):
+                n += 1
+    points = np.empty((n, 2))
+    points_true = np.empty((n, 2))
+    point_pose = np.empty(n, dtype=np.int64)
+    sensed = np.empty(n)
+    calc = np.empty(n)
+    transducer = np.empty(n, dtype=np.int64)
+    k = 0
+    for f in range(n_f):
+        for i in range(n_t):
+            r = ranges[f, i]
+            if np.isnan(r):
+                continue
+            rs = r * (1.0 + six_sigma(c_sonar, key, f * n_t + i))
+            a = poses_dr[f, 2] + ring[i]
+            points[k, 0] = poses_dr[f, 0] + rs * np.cos(a)
+            points[k, 1] = poses_dr[f, 1] + rs * np.sin(a)
+            a = poses_true[f, 2] + ring[i]
+            points_true[k, 0] = poses_true[f, 0] + r * np.cos(a)
+            points_true[k, 1] = poses_true[f, 1] + r * np.sin(a)
+            point_pose[k], sensed[k], calc[k], transducer[k] = f, rs, r, i
+            k += 1
+    return points, points_true, point_pose, sensed, calc, transducer

@@ -1,0 +1,251 @@
+"""Dataset specs: everything that determines a generated dataset, validated and hashable.
+
+A spec is built from the ``[dataset]`` table of a benchmark config (all keys optional; the
+defaults are the paper's protocol) with :meth:`DatasetSpec.from_mapping`. Its :meth:`key` is a
+hash of its canonical JSON, used for the on-disk cache and the harness's cell keys.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from dataclasses import dataclass, field, fields
+from typing import Any, Mapping
+
+from gslbench.datasets.errors import InputError
+
+
+@dataclass(frozen=True)
+class Corruption:
+    """Ranges of the paper's 6-sigma Gaussian corruption (§2.2.1-2.2.2).
+
+    Attributes
+    ----------
+    sonar : float
+        C_s in [0, 1]: R_sens = R_calc * (1 + e), e in [-C_s, C_s].
+    rotation_deg : float
+        C_r in [0, 180] degrees: error added to every turn, in [-C_r, C_r].
+    translation : float
+        C_t in [0, 1]: every translation is scaled by (1 + e), e in [-C_t, C_t].
+    """
+
+    sonar: float = 0.0
+    rotation_deg: float = 0.0
+    translation: float = 0.0
+
+    def validate(self, where: str) -> "Corruption":
+        """Raise :class:`InputError` naming ``where`` if a range is out of bounds; return self."""
+        for name, lo, hi in (("sonar", 0.0, 1.0), ("rotation_deg", 0.0, 180.0), ("translation", 0.0, 1.0)):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not lo <= value <= hi:
+                raise InputError(f"{where}.{name} = {value!r}: must be a number in [{lo:g}, {hi:g}]")
+        return self
+
+
+@dataclass(frozen=True)
+class SonarSpec:
+    """The sonar ring (defaults: a Polaroid 6500 ring of 24 transducers at 15 degrees).
+
+    Attributes
+    ----------
+    transducers : int
+        Transducers evenly spaced around the robot.
+    beam_deg : float
+        Full cone angle; 0 means a single ray along the axis.
+    incidence_cutoff_deg : float
+        Specular surfaces echo only when hit within this angle of their normal.
+    min_range, max_range : float
+        Polaroid 6500 limits in metres; no point is mapped when nothing echoes in range.
+    sub_rays : int
+        Rays sampling the cone (ignored when ``beam_deg`` is 0).
+    """
+
+    transducers: int = 24
+    beam_deg: float = 30.0
+    incidence_cutoff_deg: float = 40.0
+    min_range: float = 0.15
+    max_range: float = 10.7
+    sub_rays: int = 7
+
+
+@dataclass(frozen=True)
+class ExplorationSpec:
+    """How the robot explores a room; heading error accumulates per turn, so this sets difficulty.
+
+    Attributes
+    ----------
+    waypoints : int
+        Waypoints visited per data set after the south-west extreme (each costs one turn).
+    min_leg_m : float
+        Shortest straight leg between waypoints.
+    fire_every_m : float
+        Distance travelled between two firings of the whole ring.
+    robot_radius_m : float
+        Radius of the disc robot: the planner keeps its whole disc clear of walls and furniture.
+    """
+
+    waypoints: int = 8
+    min_leg_m: float = 1.0
+    fire_every_m: float = 0.5
+    robot_radius_m: float = 0.25
+
+
+@dataclass(frozen=True)
+class DatasetSpec:
+    """Everything that determines a generated dataset (the ``[dataset]`` table of a config).
+
+    Attributes
+    ----------
+    rooms : str
+        ``"builtin"`` or a folder of room JSON files.
+    train_per_room, test_per_room : int
+        Data sets per room; the paper's 160 / 180 over 10 rooms are 16 / 18.
+    train_corruption, test_corruption : Corruption
+        Corruption ranges of each split (the paper tests with larger corruption than it trains).
+    start_heading_error_deg : float
+        Initial heading error of the lost robot, uniform in [-e, e] (disorientation studies).
+    sonar : SonarSpec
+    exploration : ExplorationSpec
+    seed : int
+        Seed of every random draw of the dataset.
+    test_furniture_shift_m : float
+        Test sets only: each obstacle is moved by a random offset of length up to this many
+        metres (kept inside the walls and clear of walls and other obstacles). The training
+        sets keep the room file's floor plan. 0 (the paper's static rooms, §5.3) by default.
+    test_furniture_remove : float
+        Test sets only: probability that each obstacle is removed. 0 by default.
+    """
+
+    rooms: str = "builtin"
+    train_per_room: int = 16
+    test_per_room: int = 18
+    train_corruption: Corruption = field(default_factory=lambda: Corruption(0.05, 9.0, 0.05))
+    test_corruption: Corruption = field(default_factory=lambda: Corruption(0.15, 18.0, 0.10))
+    start_heading_error_deg: float = 0.0
+    sonar: SonarSpec = field(default_factory=SonarSpec)
+    exploration: ExplorationSpec = field(default_factory=ExplorationSpec)
+    seed: int = 0
+    test_furniture_shift_m: float = 0.0
+    test_furniture_remove: float = 0.0
+
+    # ------------------------------------------------------------------ hashing
+    def to_dict(self) -> dict[str, Any]:
+        """The spec as plain JSON-able data (nested dicts)."""
+        return dataclasses.asdict(self)
+
+    def canonical_json(self) -> str:
+        """Order-independent JSON text of the spec."""
+        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+
+    def key(self) -> str:
+        """A stable 16-hex-digit hash of the canonical spec and of the room files' contents.
+
+        The rooms enter by content (:func:`gslbench.datasets.rooms.rooms_digest`), so editing a room
+        file gives a new key: no stale cached dataset or finished cell is reused.
+        """
+        from gslbench.datasets.rooms import rooms_digest  # rooms imports geometry; keep spec light to import
+
+        text = self.canonical_json() + rooms_digest(self.rooms)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def replace(self, **changes: Any) -> "DatasetSpec":
+        """A copy with some fields changed (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)
+
+    # ------------------------------------------------------------------ parsing
+    @classmethod
+    def from_mapping(cls, table: Mapping[str, Any], where: str = "[dataset]") -> "DatasetSpec":
+        """Build and validate a spec from a config's ``[dataset]`` table.
+
+        ``seeds`` (a list, used by the harness) is accepted and ignored here; ``seed`` sets the seed.
+
+        Raises
+        ------
+        InputError
+            One line naming ``where``, the key, the reason and the allowed values.
+        """
+        table = dict(table)
+        table.pop("seeds", None)
+        allowed = {f.name for f in fields(cls)}
+        _reject_unknown(table, allowed, where)
+        kwargs: dict[str, Any] = {}
+        for name in ("train_corruption", "test_corruption"):
+            if name in table:
+                kwargs[name] = _sub(Corruption, table[name], f"{where}.{name}").validate(f"{where}.{name}")
+        if "sonar" in table:
+            kwargs["sonar"] = _validate_sonar(_sub(SonarSpec, table["sonar"], f"{where}.sonar"), f"{where}.sonar")
+        if "exploration" in table:
+            kwargs["exploration"] = _validate_exploration(
+                _sub(ExplorationSpec, table["exploration"], f"{where}.exploration"), f"{where}.exploration"
+            )
+        for name in ("train_per_room", "test_per_room", "seed"):
+            if name in table:
+                kwargs[name] = _int(table[name], f"{where}.{name}", minimum=0)
+        if "start_heading_error_deg" in table:
+            kwargs["start_heading_error_deg"] = _number(
+                table["start_heading_error_deg"], f"{where}.start_heading_error_deg", 0.0, 180.0
+            )
+        if "test_furniture_shift_m" in table:
+            kwargs["test_furniture_shift_m"] = _number(
+                table["test_furniture_shift_m"], f"{where}.test_furniture_shift_m", 0.0, 16.0
+            )
+        if "test_furniture_remove" in table:
+            kwargs["test_furniture_remove"] = _number(table["test_furniture_remove"], f"{where}.test_furniture_remove", 0.0, 1.0)
+        if "rooms" in table:
+            if not isinstance(table["rooms"], str) or not table["rooms"]:
+                raise InputError(f"{where}.rooms = {table['rooms']!r}: must be \"builtin\" or a folder of room files")
+            kwargs["rooms"] = table["rooms"]
+        return cls(**kwargs)
+
+
+def _reject_unknown(table: Mapping[str, Any], allowed: set[str], where: str) -> None:
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise InputError(f"{where}: unknown key {unknown[0]!r}; allowed keys: {', '.join(sorted(allowed))}")
+
+
+def _sub(kind: type, value: Any, where: str) -> Any:
+    if not isinstance(value, Mapping):
+        raise InputError(f"{where} = {value!r}: must be a table of {', '.join(f.name for f in fields(kind))}")
+    _reject_unknown(value, {f.name for f in fields(kind)}, where)
+    for f in fields(kind):
+        if f.name in value and (isinstance(value[f.name], bool) or not isinstance(value[f.name], (int, float))):
+            raise InputError(f"{where}.{f.name} = {value[f.name]!r}: must be a number")
+    return kind(**{k: (int(v) if isinstance(getattr(kind(), k), int) else float(v)) for k, v in value.items()})
+
+
+def _number(value: Any, where: str, lo: float, hi: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+        raise InputError(f"{where} = {value!r}: must be a number in [{lo:g}, {hi:g}]")
+    return float(value)
+
+
+def _int(value: Any, where: str, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise InputError(f"{where} = {value!r}: must be an integer >= {minimum}")
+    return value
+
+
+def _validate_sonar(s: SonarSpec, where: str) -> SonarSpec:
+    if s.transducers < 1:
+        raise InputError(f"{where}.transducers = {s.transducers}: must be >= 1")
+    _number(s.beam_deg, f"{where}.beam_deg", 0.0, 180.0)
+    _number(s.incidence_cutoff_deg, f"{where}.incidence_cutoff_deg", 0.0, 90.0)
+    if not 0 <= s.min_range < s.max_range:
+        raise InputError(f"{where}: min_range {s.min_range} and max_range {s.max_range} must satisfy 0 <= min < max")
+    if s.sub_rays < 1:
+        raise InputError(f"{where}.sub_rays = {s.sub_rays}: must be >= 1")
+    return s
+
+
+def _validate_exploration(e: ExplorationSpec, where: str) -> ExplorationSpec:
+    if e.waypoints < 0:
+        raise InputError(f"{where}.waypoints = {e.waypoints}: must be >= 0")
+    if e.min_leg_m < 0:
+        raise InputError(f"{where}.min_leg_m = {e.min_leg_m}: must be >= 0")
+    if e.fire_every_m <= 0:
+        raise InputError(f"{where}.fire_every_m = {e.fire_every_m}: must be > 0")
+    if not 0 < e.robot_radius_m <= 1.0:
+        raise InputError(f"{where}.robot_radius_m = {e.robot_radius_m}: must be in (0, 1] metres")
+    return e

@@ -1,0 +1,5 @@
+"""driftmatch, beyond the paper: per-room likelihood fields and a rotation x translation search."""
+
+from gslbench.methods.drift.classifier import DriftMatchClassifier
+
+__all__ = ["DriftMatchClassifier"]

@@ -1,0 +1,319 @@
+"""Beyond the paper: localisation that survives dead-reckoning drift, by map matching.
+
+The paper's characters are mapped from dead reckoning (§2.2), so every turn's heading error
+rotates the rest of the run (§2.2.2); at its largest test corruption the paper's methods lose
+most of their accuracy to that. :class:`DriftMatchClassifier` matches each run against maps
+learned from the training runs, searching the run's rotation as well as its translation:
+
+- **maps, no floor plans**: each room's map is a likelihood field (:mod:`gslbench.methods.drift.fields`)
+  of its own 16 training runs, registered to one another by the same alignment as at recall
+  (run 0 placed by gross shifting, §4.3, then every run aligned to the growing map; then every
+  run realigned to the map of all, ``map_passes`` times);
+- **recall**: a test run is placed in every room's map -- a global search over rotations
+  (default +-45 degrees; 180 for any heading) and all translations (:mod:`gslbench.methods.drift.global_search`),
+  then a local rigid refinement (shifts, rotations, finer shifts: fine shifting over rotations,
+  §5.1, against maps instead of Kohonen meshes); the room whose map gives the placed run the
+  highest mean log-likelihood per point wins;
+- **per-leg chain** (``leg_correction=True``, off by default): after the rigid placement, the
+  heading of every turn is corrected in order, each correction rotating the rest of the run
+  about that turn's pivot (:mod:`gslbench.methods.drift.legs`). It undoes drift, but it also lets a
+  wrong room's map bend a run into shape; measured at the paper's corruption it costs
+  accuracy (``benchmark/drift_study.py``), so it is an option.
+
+It uses only what the robot knows (mapped points and dead-reckoned poses, in order) and the
+assumption that it turns in place and then drives straight (§2.2.2). Options switch each idea
+on or off for the study (``benchmark/drift_study.py``): ``rotation_range_deg=0`` is
+translation-only fine shifting, ``map_passes=0`` pools the gross-shifted training runs
+unregistered, ``leg_correction=True`` adds the per-leg chain (in the maps' registration too).
+"""
+
+from __future__ import annotations
+
+import numbers
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from gslbench.datasets.characters import gross_shift
+from gslbench.datasets.dataset import Run
+from gslbench.datasets.errors import InputError
+from gslbench.methods.base import Method
+from gslbench.methods.drift.fields import Field, build_field, chain_search, rigid_search
+from gslbench.methods.drift.global_search import CoarseBank, global_candidates
+from gslbench.methods.drift.legs import Legs, apply_transforms, split_legs, thin_legs
+from gslbench.methods.param_checks import is_number
+
+#: points of a run used by the rigid refinement of its global placements
+REFINE_POINTS = 200
+
+
+@dataclass(frozen=True)
+class DriftFit:
+    """Recall of prepared sets against every room's map (what a fitted ``prepare`` returns).
+
+    Attributes
+    ----------
+    scores : ndarray of shape (n_sets, n_rooms)
+        Mean log-likelihood per point of each set under each room's map, after alignment.
+    legs : list of Legs
+        The sets' legs (so that ``fit`` can be given a fitted ``prepare``'s output).
+    """
+
+    scores: np.ndarray
+    legs: list[Legs]
+
+    def __len__(self) -> int:
+        return len(self.legs)
+
+
+@dataclass(frozen=True)
+class _Maps:
+    """Fine and coarse fields of every room."""
+
+    fine: list[Field]
+    coarse: CoarseBank
+
+
+class DriftMatchClassifier(Method):
+    """Drift-robust global self-localisation by per-leg map matching (module docstring).
+
+    Parameters
+    ----------
+    cell_m : float
+        Lattice spacing of the fine maps, metres.
+    bandwidth_m : float
+        Gaussian kernel of the fine maps, metres.
+    coarse_cell_m, coarse_bandwidth_m : float
+        The same for the coarse maps of the global search.
+    outlier_weight : float
+        Share of points expected off the map, in (0, 1).
+    rotation_range_deg : float
+        Global rotations searched: ``[-range, range]`` (180: any heading, full rotation
+        invariance; 0: translation only).
+    rotation_step_deg : float
+        Step of the global rotation search.
+    candidates : int
+        Global placements refined per room.
+    leg_correction : bool
+        Correct the heading of every turn (the per-leg chain); False: one rigid placement.
+    max_turn_error_deg : float
+        Largest heading correction tried per turn.
+    turn_step_deg : float
+        Step of the per-turn corrections.
+    turn_prior_deg : float
+        Standard deviation of the Gaussian prior on a turn's heading error (its penalty is
+        ``delta**2 / (2 sigma**2)`` nats against the points' log-likelihood).
+    window_legs : int
+        Legs whose points decide each turn's correction.
+    max_points : int
+        Points per run used for alignment and scoring (every k-th point of each leg).
+    map_passes : int
+        Passes realigning every training run to the map of all (0: training runs pooled after
+        gross shifting, unregistered).
+    map_margin_m : float
+        Map lattice kept around the training points, metres.
+
+    Attributes
+    ----------
+    classes_ : ndarray of shape (n_rooms,)
+    maps_ : _Maps
+        Every room's fine fields and the coarse bank.
+    """
+
+    def __init__(
+        self,
+        cell_m: float = 0.05,
+        bandwidth_m: float = 0.15,
+        coarse_cell_m: float = 0.5,
+        coarse_bandwidth_m: float = 0.5,
+        outlier_weight: float = 0.2,
+        rotation_range_deg: float = 45.0,
+        rotation_step_deg: float = 5.0,
+        candidates: int = 3,
+        leg_correction: bool = False,
+        max_turn_error_deg: float = 30.0,
+        turn_step_deg: float = 1.0,
+        turn_prior_deg: float = 10.0,
+        window_legs: int = 4,
+        max_points: int = 600,
+        map_passes: int = 2,
+        map_margin_m: float = 1.0,
+    ) -> None:
+        self.cell_m = cell_m
+        self.bandwidth_m = bandwidth_m
+        self.coarse_cell_m = coarse_cell_m
+        self.coarse_bandwidth_m = coarse_bandwidth_m
+        self.outlier_weight = outlier_weight
+        self.rotation_range_deg = rotation_range_deg
+        self.rotation_step_deg = rotation_step_deg
+        self.candidates = candidates
+        self.leg_correction = leg_correction
+        self.max_turn_error_deg = max_turn_error_deg
+        self.turn_step_deg = turn_step_deg
+        self.turn_prior_deg = turn_prior_deg
+        self.window_legs = window_legs
+        self.max_points = max_points
+        self.map_passes = map_passes
+        self.map_margin_m = map_margin_m
+
+    # ------------------------------------------------------------------ validation
+    def check_params(self) -> None:
+        """Raise InputError if these params cannot run."""
+        self._check()
+
+    def _check(self) -> None:
+        positive = ("cell_m", "bandwidth_m", "coarse_cell_m", "coarse_bandwidth_m", "rotation_step_deg", "turn_step_deg", "turn_prior_deg")
+        for name in positive:
+            value = getattr(self, name)
+            if not is_number(value) or value <= 0:
+                raise InputError(f"{name} = {value!r}: must be a number > 0")
+        for name in ("rotation_range_deg", "max_turn_error_deg", "map_margin_m"):
+            value = getattr(self, name)
+            if not is_number(value) or value < 0:
+                raise InputError(f"{name} = {value!r}: must be a number >= 0")
+        if not is_number(self.outlier_weight) or not 0 < self.outlier_weight < 1:
+            raise InputError(f"outlier_weight = {self.outlier_weight!r}: must be a number in (0, 1)")
+        for name, lo in (("candidates", 1), ("window_legs", 1), ("max_points", 1), ("map_passes", 0)):
+            value = getattr(self, name)
+            if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < lo:
+                raise InputError(f"{name} = {value!r}: must be an integer >= {lo}")
+        if not isinstance(self.leg_correction, bool):
+            raise InputError(f"leg_correction = {self.leg_correction!r}: must be true or false")
+
+    # ------------------------------------------------------------------ phases
+    def prepare(self, runs: Sequence[Run]) -> list[Legs] | DriftFit:
+        """Legs of every run (unfitted), or their recall against every room's map (fitted)."""
+        legs = [split_legs(run) for run in runs]
+        if not hasattr(self, "maps_"):
+            return legs
+        return DriftFit(self._recall(legs), legs)
+
+    def fit(self, X: Sequence[Legs] | DriftFit, y: np.ndarray) -> "DriftMatchClassifier":
+        """Build every room's map from its training runs, registered to one another."""
+        self._check()
+        legs = _legs(X)
+        y = np.asarray(y)
+        if len(legs) != len(y) or len(legs) == 0:
+            raise InputError(f"fit: {len(legs)} training sets and {len(y)} labels; give one label per set, at least one set")
+        self.classes_ = np.unique(y)
+        fine, coarse = [], []
+        for label in self.classes_:
+            points = self._register([leg for leg, lab in zip(legs, y) if lab == label])
+            fine.append(self._field(points, coarse=False))
+            coarse.append(self._field(points, coarse=True))
+        self.maps_ = _Maps(fine, CoarseBank.from_fields(coarse, self._radius()))
+        return self
+
+    def decision_function(self, X: Sequence[Legs] | DriftFit) -> np.ndarray:
+        """Mean log-likelihood per point of each set under each room, shape (n_sets, n_rooms)."""
+        return X.scores if isinstance(X, DriftFit) else self._recall(_legs(X))
+
+    def predict(self, X: Sequence[Legs] | DriftFit) -> np.ndarray:
+        """The room of each set: the map under which its aligned points are likeliest."""
+        return self.classes_[np.argmax(self.decision_function(X), axis=1)]
+
+    # ------------------------------------------------------------------ internals
+    def _radius(self) -> float:
+        # a run's points lie within the sonar range (10.7 m) of its trajectory; 11 m around the
+        # centroid keeps all but far outliers of the built-in rooms (at most 16 m x 12.7 m, §4)
+        return 11.0
+
+    def _field(self, points: np.ndarray, coarse: bool) -> Field:
+        cell, bw = (self.coarse_cell_m, self.coarse_bandwidth_m) if coarse else (self.cell_m, self.bandwidth_m)
+        return build_field(points, cell, bw, self.outlier_weight, self.map_margin_m)
+
+    def _register(self, runs: list[Legs]) -> np.ndarray:
+        """Registered points of one room's training runs (module docstring)."""
+        placed = [gross_shift(runs[0].points)]
+        if self.map_passes == 0:
+            return np.vstack([gross_shift(r.points) for r in runs])
+        for run in runs[1:]:
+            maps = self._maps_of(np.vstack(placed))
+            placed.append(self._align(run, maps)[0][1])
+        for _ in range(self.map_passes - 1):
+            maps = self._maps_of(np.vstack(placed))
+            placed = [self._align(run, maps)[0][1] for run in runs]
+        return np.vstack(placed)
+
+    def _maps_of(self, points: np.ndarray) -> _Maps:
+        coarse = CoarseBank.from_fields([self._field(points, coarse=True)], self._radius())
+        return _Maps([self._field(points, coarse=False)], coarse)
+
+    def _angles(self) -> np.ndarray:
+        """Global rotations searched, radians (a full turn when the range reaches 180 degrees)."""
+        if self.rotation_range_deg >= 180.0:
+            return np.radians(np.arange(-180.0, 180.0 - 1e-9, self.rotation_step_deg))
+        n = int(np.floor(self.rotation_range_deg / self.rotation_step_deg + 1e-9))
+        return np.radians(self.rotation_step_deg * np.arange(-n, n + 1))
+
+    def _align(self, full: Legs, maps: _Maps) -> list[tuple[float, np.ndarray]]:
+        """Per room: (sum of field values of all the aligned points, the aligned points).
+
+        The placement is searched with at most ``max_points`` points of the run, then scored
+        with all of them.
+        """
+        if len(full.points) == 0:
+            return [(0.0, full.points.copy()) for _ in maps.fine]
+        legs = thin_legs(full, self.max_points)
+        cands = global_candidates(legs.points, maps.coarse, self._angles(), self.candidates)
+        px, py = np.ascontiguousarray(legs.points[:, 0]), np.ascontiguousarray(legs.points[:, 1])
+        coarse_pts = legs.points[:: max(1, len(legs.points) // REFINE_POINTS)]
+        deltas = np.radians(np.arange(-self.max_turn_error_deg, self.max_turn_error_deg + 1e-9, self.turn_step_deg))
+        prior = 0.5 / np.radians(self.turn_prior_deg) ** 2
+        out = []
+        for r, field in enumerate(maps.fine):
+            inv_h = 1.0 / field.cell
+            best_score, best_points = -np.inf, full.points
+            for angle, tx, ty, _ in cands[r]:
+                base = self._refine(coarse_pts, np.array([angle, tx, ty]), field, maps.coarse.cell)
+                transforms = np.repeat(base[None], legs.n_legs, axis=0)
+                penalty = 0.0
+                if self.leg_correction:
+                    transforms = chain_search(
+                        px, py, legs.starts, legs.pivots, base, deltas, prior, self.window_legs, field.values, field.x0, field.y0, inv_h
+                    )
+                    turns = np.diff(transforms[:, 0], prepend=transforms[0, 0])
+                    penalty = prior * float(np.sum(turns**2)) * len(full.points) / max(len(legs.points), 1)
+                aligned = apply_transforms(full, transforms)
+                score = field.score(aligned) - penalty
+                if score > best_score:
+                    best_score, best_points = score, aligned
+            out.append((best_score, best_points))
+        return out
+
+    def _refine(self, points: np.ndarray, base: np.ndarray, field: Field, reach: float) -> np.ndarray:
+        """Local rigid refinement of a global placement: shifts, rotations, finer shifts."""
+        px, py = np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1])
+        stages = (
+            (np.zeros(1), _square(reach, reach / 4)),
+            (np.radians(np.arange(-self.rotation_step_deg / 2, self.rotation_step_deg / 2 + 1e-9, 1.0)), np.zeros((1, 2))),
+            (np.zeros(1), _square(reach / 4, self.cell_m)),
+        )
+        for angles, shifts in stages:
+            base, _ = rigid_search(px, py, base, angles, shifts, field.values, field.x0, field.y0, 1.0 / field.cell)
+        return base
+
+    def _recall(self, legs: list[Legs]) -> np.ndarray:
+        scores = np.full((len(legs), len(self.classes_)), -np.inf)
+        for i, run in enumerate(legs):
+            n = max(len(run.points), 1)
+            for r, (score, _) in enumerate(self._align(run, self.maps_)):
+                scores[i, r] = score / n + self.maps_.fine[r].floor
+        return scores
+
+
+def _square(reach: float, step: float) -> np.ndarray:
+    """Shifts of a square lattice ``-reach .. reach`` with the given step, shape (k, 2)."""
+    grid = step * np.arange(-np.floor(reach / step + 1e-9), np.floor(reach / step + 1e-9) + 1)
+    return np.array(np.meshgrid(grid, grid)).reshape(2, -1).T.copy()
+
+
+def _legs(X: Any) -> list[Legs]:
+    if isinstance(X, DriftFit):
+        return X.legs
+    if isinstance(X, (list, tuple)) and all(isinstance(x, Legs) for x in X):
+        return list(X)
+    raise InputError("X: expected the output of DriftMatchClassifier.prepare (a list of Legs or a DriftFit); call prepare(runs) first")
+
+

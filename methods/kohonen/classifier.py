@@ -1,0 +1,335 @@
+"""The method the paper compares against: Kohonen self-organizing maps per room ([23], §5.1).
+
+The predecessor paper (Janét et al., "Global Self-Localization for Autonomous Mobile Robots
+Using Self-Organizing Kohonen Neural Networks", IROS 1995, reference [23]) is not available. This
+module reads it from what the paper says of it (§4.3, §5.1):
+
+- one Kohonen self-organizing map (a 2-D mesh of nodes with 2-D weights) per room, trained with
+  MiniSom on the pooled sonar points of that room's training sets, after gross shifting;
+- recall assigns a test set to the room whose map fits its points best: the lowest mean, over
+  the set's points, of the distance to the nearest node;
+- three preprocessing steps: *gross shifting* (§4.3, shared with every method), *fine
+  shifting* ("recall several times on sampled and incrementally shifted sonar data until a best
+  fit between the Kohonen mesh and sonar data is found", §5.1) and *dormant node pruning*
+  (nodes that win fewer than ``min_wins`` training points after training are removed before
+  recall).
+
+Fine shifting is the slow step of the paper; :mod:`gslbench.methods.kohonen.fine_shift` does it exactly (the same
+shift and score as a brute-force loop) but fast.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+from minisom import MiniSom
+from scipy.spatial import cKDTree
+from sklearn.utils import check_random_state
+
+from gslbench.datasets.dataset import Run
+from gslbench.datasets.errors import InputError
+from gslbench.methods.base import CloudMethod, Synapses
+from gslbench.methods.kohonen.fine_shift import (
+    candidate_rotations,
+    candidate_shifts,
+    fine_shift_search,
+    shift_offsets,
+)
+from gslbench.methods.kohonen.fine_shift_table import DistanceTable
+from gslbench.methods.kohonen.nearest_node import compiled_score
+from gslbench.methods.param_checks import is_int, is_number
+
+INITS = ("random", "pca")
+
+#: Most candidate translations per rotation (a 201 x 201 lattice); beyond, the search is a bad idea.
+MAX_SHIFTS = 201 * 201
+
+
+@dataclass(frozen=True)
+class KohonenFit:
+    """Recall of prepared test sets against every room's map (what ``prepare`` returns once fitted).
+
+    Attributes
+    ----------
+    scores : ndarray of shape (n_sets, n_rooms)
+        Best-fit score of each set to each room's map: mean distance (metres) from the set's
+        points to the nearest surviving node, after the best fine shift if fine shifting is on.
+        Columns follow ``classes_``; an empty set scores ``inf`` everywhere.
+    shifts : ndarray of shape (n_sets, n_rooms, 2)
+        The chosen translation (metres; zero without fine shifting).
+    rotations_deg : ndarray of shape (n_sets, n_rooms)
+        The chosen rotation about the cloud's centroid (degrees; zero unless rotations are tried).
+    clouds : list of ndarray of shape (n_i, 2)
+        The gross-shifted clouds the scores were computed from.
+    """
+
+    scores: np.ndarray
+    shifts: np.ndarray
+    rotations_deg: np.ndarray
+    clouds: list[np.ndarray]
+
+    def __len__(self) -> int:
+        return len(self.clouds)
+
+
+class KohonenClassifier(CloudMethod):
+    """One self-organizing map per room; recall by best fit, with fine shifting and pruning (§5.1).
+
+    ``prepare`` and ``predict`` divide the work so that fine shifting is timed as preprocessing,
+    as the paper counts it (§5.1):
+
+    - ``prepare(runs)`` on an unfitted estimator returns the gross-shifted clouds (a list of
+      arrays of shape (n_i, 2)), like every :class:`~gslbench.methods.base.CloudMethod`;
+    - ``prepare(runs)`` on a fitted one also does the recall, fine shifting included, and
+      returns a :class:`KohonenFit` (the score of every set against every room's map);
+    - ``predict`` and ``decision_function`` accept either a :class:`KohonenFit` (then they only
+      take the argmin) or a list of clouds (then they do the recall themselves, so ``clone``,
+      ``cross_val_score`` and ``GridSearchCV`` work on clouds);
+    - ``fit`` accepts a list of clouds (or a :class:`KohonenFit`, whose clouds it uses), and
+      builds the fine-shift lookup tables: the fine-shift parameters in force at ``fit`` are
+      the ones recall uses.
+
+    Parameters
+    ----------
+    map_shape : (int, int)
+        Rows and columns of each room's map. [23] does not give its size, sigma or schedule;
+        the defaults (8 x 8, sigma 1, 10 000 iterations) were chosen on a separate tuning
+        dataset (seed 99), not on the benchmark's seeds: larger maps or sigma fitted worse,
+        fewer iterations clearly worse, more no better.
+    sigma : float
+        Initial neighbourhood radius, in map units (MiniSom's asymptotic decay).
+    learning_rate : float
+        Initial learning rate (MiniSom's asymptotic decay).
+    iterations : int
+        Weight updates per room's map, one random training point each (MiniSom's ``train``
+        with ``random_order``; about 1 s per 40 000 updates, 10 maps of 10 000 about 2.5 s).
+    init : {"pca", "random"}
+        "pca": nodes start on a regular mesh spanning the room's two principal axes, one
+        standard deviation each way ("the Kohonen nodes are easily initialized to increments
+        scaled to the data set size", §5.1); "random": nodes start on random training points.
+    fine_shift : bool
+        Search small moves of each test cloud for the best fit to each room's map (§5.1).
+    shift_range_m : float
+        Largest translation tried along each axis, metres.
+    shift_step_m : float
+        Translation lattice step, metres (translations ``-n step .. n step``, n = floor(range / step)).
+    shift_rotations_deg : tuple of float
+        Rotations about the cloud's centroid tried besides none (degrees); empty: none.
+    prune_dormant : bool
+        Remove the nodes that win fewer than ``min_wins`` training points (§5.1).
+    min_wins : int
+        Wins a node needs to survive pruning (1: only nodes that win nothing go).
+    random_state : int, RandomState or None
+        Seeds each room's map (initialisation and the order of training points).
+
+    Attributes
+    ----------
+    classes_ : ndarray of shape (n_rooms,)
+    weights_ : ndarray of shape (n_rooms, rows * cols, 2)
+        Every trained node, metres, in the gross-shifted frame.
+    wins_ : ndarray of shape (n_rooms, rows * cols), int64
+        Training points each node wins (is nearest to).
+    nodes_ : list of ndarray of shape (n_nodes_r, 2)
+        The nodes used at recall (all of them, or those surviving pruning).
+    table_ : gslbench.methods.kohonen.fine_shift.DistanceTable or None
+        Distance lookup tables of the fine-shift search (built in ``fit``; None without it).
+    """
+
+    def __init__(
+        self,
+        map_shape: tuple[int, int] = (8, 8),
+        sigma: float = 1.0,
+        learning_rate: float = 0.5,
+        iterations: int = 10000,
+        init: str = "pca",
+        fine_shift: bool = True,
+        shift_range_m: float = 0.5,
+        shift_step_m: float = 0.05,
+        shift_rotations_deg: tuple[float, ...] = (),
+        prune_dormant: bool = True,
+        min_wins: int = 1,
+        random_state: int | np.random.RandomState | None = 0,
+    ) -> None:
+        self.map_shape = map_shape
+        self.sigma = sigma
+        self.learning_rate = learning_rate
+        self.iterations = iterations
+        self.init = init
+        self.fine_shift = fine_shift
+        self.shift_range_m = shift_range_m
+        self.shift_step_m = shift_step_m
+        self.shift_rotations_deg = shift_rotations_deg
+        self.prune_dormant = prune_dormant
+        self.min_wins = min_wins
+        self.random_state = random_state
+
+    # ------------------------------------------------------------------ validation
+    def check_params(self) -> None:
+        """Raise InputError if these params cannot run."""
+        self._checked_params()
+
+    def _checked_params(self) -> tuple[tuple[int, int], np.ndarray, np.ndarray]:
+        """Map shape, candidate shifts and rotations from the params; InputError if invalid."""
+        shape = self.map_shape
+        if not isinstance(shape, (tuple, list)) or len(shape) != 2 or not all(is_int(v) and v >= 1 for v in shape):
+            raise InputError(f"map_shape = {shape!r}: must be two integers >= 1 (rows, cols)")
+        for name in ("sigma", "learning_rate", "shift_step_m"):
+            value = getattr(self, name)
+            if not is_number(value) or not value > 0:
+                raise InputError(f"{name} = {value!r}: must be a number > 0")
+        if not is_number(self.shift_range_m) or not 0 <= self.shift_range_m < math.inf:
+            raise InputError(f"shift_range_m = {self.shift_range_m!r}: must be a number >= 0")
+        for name, minimum in (("iterations", 1), ("min_wins", 1)):
+            value = getattr(self, name)
+            if not is_int(value) or value < minimum:
+                raise InputError(f"{name} = {value!r}: must be an integer >= {minimum}")
+        if self.init not in INITS:
+            raise InputError(f"init = {self.init!r}: choose one of {', '.join(INITS)}")
+        for name in ("fine_shift", "prune_dormant"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise InputError(f"{name} = {getattr(self, name)!r}: must be true or false")
+        rot = self.shift_rotations_deg
+        if not isinstance(rot, (tuple, list)) or not all(is_number(a) and -180 <= a <= 180 for a in rot):
+            raise InputError(f"shift_rotations_deg = {rot!r}: must be a list of angles in [-180, 180] degrees")
+        shifts = candidate_shifts(float(self.shift_range_m), float(self.shift_step_m))
+        if len(shifts) > MAX_SHIFTS:
+            raise InputError(
+                f"shift_range_m / shift_step_m = {self.shift_range_m!r} / {self.shift_step_m!r}: gives {len(shifts)} "
+                f"translations, more than {MAX_SHIFTS}; use a larger step or a smaller range"
+            )
+        return (int(shape[0]), int(shape[1])), shifts, candidate_rotations(rot)
+
+    # ------------------------------------------------------------------ phases
+    def prepare(self, runs: Sequence[Run]) -> list[np.ndarray] | KohonenFit:
+        """Gross-shifted clouds; once fitted, their recall (fine shifting included) as a :class:`KohonenFit`."""
+        clouds = super().prepare(runs)
+        return self._recall(clouds) if hasattr(self, "nodes_") else clouds
+
+    def fit(self, X: Sequence[np.ndarray] | KohonenFit, y: np.ndarray) -> "KohonenClassifier":
+        """Train one map per room on the pooled points of its training sets.
+
+        Parameters
+        ----------
+        X : list of ndarray of shape (n_i, 2), or KohonenFit
+            Gross-shifted training clouds (``prepare`` of an unfitted estimator).
+        y : ndarray of shape (n_sets,)
+            Room label of each set.
+        """
+        map_shape, shifts, rotations = self._checked_params()
+        clouds = _clouds(X.clouds if isinstance(X, KohonenFit) else X)
+        y = np.asarray(y)
+        if y.shape != (len(clouds),):
+            raise InputError(f"y of shape {y.shape}: must hold one label per training set ({len(clouds)})")
+        self.classes_ = np.unique(y)
+        rng = check_random_state(self.random_state)
+        seeds = rng.randint(0, 2**31 - 1, size=len(self.classes_))
+        weights, wins = [], []
+        for label, seed in zip(self.classes_, seeds):
+            points = np.concatenate([c for c, lab in zip(clouds, y) if lab == label])
+            if len(points) == 0:
+                raise InputError(f"room {label!r}: its training sets hold no sonar points; a map needs at least one")
+            w = self._train_map(points, map_shape, int(seed))
+            weights.append(w)
+            wins.append(np.bincount(_nearest(points, w), minlength=len(w)))
+        self.weights_ = np.stack(weights)
+        self.wins_ = np.stack(wins)
+        keep = self.wins_ >= self.min_wins if self.prune_dormant else np.ones_like(self.wins_, dtype=bool)
+        for label, k, w in zip(self.classes_, keep, self.wins_):
+            if not k.any():
+                raise InputError(f"min_wins = {self.min_wins}: would prune every node of room {label!r} "
+                                 f"(its busiest node wins {w.max()} training points); lower min_wins")
+        self.nodes_ = [w[k] for w, k in zip(self.weights_, keep)]
+        self.shifts_, self.rotations_ = shifts, rotations
+        self.table_ = None
+        if self.fine_shift:
+            all_points = np.concatenate(clouds)
+            n_steps = len(shift_offsets(float(self.shift_range_m), float(self.shift_step_m))) // 2
+            extent = tuple(np.maximum(all_points.max(axis=0), 0.0))
+            self.table_ = DistanceTable.build(self.nodes_, n_steps, float(self.shift_step_m), extent)
+        return self
+
+    def _train_map(self, points: np.ndarray, map_shape: tuple[int, int], seed: int) -> np.ndarray:
+        """A trained map's nodes, shape (rows * cols, 2), metres.
+
+        MiniSom trains on the points centred and divided by one isotropic scale (so that its
+        PCA initialisation spans one standard deviation of the room, and Euclidean geometry is
+        kept); the weights are mapped back to metres.
+        """
+        centre = points.mean(axis=0)
+        scale = math.sqrt(float(points.var(axis=0).mean())) or 1.0
+        z = (points - centre) / scale
+        som = MiniSom(*map_shape, 2, sigma=float(self.sigma), learning_rate=float(self.learning_rate), random_seed=seed)
+        if self.init == "pca" and len(points) > 1:
+            som.pca_weights_init(z)
+        else:
+            som.random_weights_init(z)
+        som.train(z, int(self.iterations), random_order=True)
+        return som.get_weights().reshape(-1, 2) * scale + centre
+
+    def _recall(self, X: Sequence[np.ndarray]) -> KohonenFit:
+        """Score every cloud against every room's map (fine-shifted if the estimator was fitted so)."""
+        if not hasattr(self, "nodes_"):
+            raise InputError("KohonenClassifier is not fitted; call fit(clouds, labels) first")
+        clouds = _clouds(X)
+        n_rooms = len(self.nodes_)
+        scores = np.full((len(clouds), n_rooms), np.inf)
+        shifts = np.zeros((len(clouds), n_rooms, 2))
+        rotations = np.zeros((len(clouds), n_rooms))
+        for i, cloud in enumerate(clouds):
+            if len(cloud) == 0:
+                continue
+            if self.table_ is None:
+                scores[i] = [compiled_score(cloud, nodes) for nodes in self.nodes_]
+                continue
+            found = fine_shift_search(cloud, self.nodes_, self.table_, self.shifts_, self.rotations_)
+            scores[i] = found.scores
+            shifts[i] = self.shifts_[found.index % len(self.shifts_)]
+            rotations[i] = self.rotations_[found.index // len(self.shifts_)]
+        return KohonenFit(scores=scores, shifts=shifts, rotations_deg=rotations, clouds=clouds)
+
+    def decision_function(self, X: Sequence[np.ndarray] | KohonenFit) -> np.ndarray:
+        """Room scores of shape (n_sets, n_rooms): minus the best-fit mean distance (higher = better)."""
+        fit = X if isinstance(X, KohonenFit) else self._recall(X)
+        return -fit.scores
+
+    def predict(self, X: Sequence[np.ndarray] | KohonenFit) -> np.ndarray:
+        """The room whose map fits each set best (lowest score; the first room on ties)."""
+        fit = X if isinstance(X, KohonenFit) else self._recall(X)
+        if fit.scores.shape[1:] != (len(self.classes_),):
+            raise InputError(f"X holds scores for {fit.scores.shape[1]} rooms, this estimator knows {len(self.classes_)}; "
+                             "prepare X with this fitted estimator")
+        return self.classes_[np.argmin(fit.scores, axis=1)]
+
+    def synapses(self) -> Synapses:
+        """Two weights per surviving node, per room's map (no biases)."""
+        layers = {f"map {label}": {"connections": 2 * len(n), "free_parameters": 2 * len(n)}
+                  for label, n in zip(self.classes_, self.nodes_)}
+        total = sum(layer["connections"] for layer in layers.values())
+        return Synapses(connections=total, free_parameters=total, layers=layers)
+
+
+def _nearest(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """Index of the nearest node of each point."""
+    return cKDTree(nodes).query(points)[1]
+
+
+def _clouds(X: Any) -> list[np.ndarray]:
+    """Validated clouds: a list of finite float64 arrays of shape (n_i, 2)."""
+    if isinstance(X, np.ndarray) and X.dtype != object:
+        raise InputError(f"X is an array of shape {X.shape}: must be a list of clouds of shape (n_i, 2), e.g. from prepare(runs)")
+    clouds = []
+    for i, c in enumerate(X):
+        a = np.asarray(c, dtype=np.float64)
+        if a.ndim != 2 or a.shape[1] != 2:
+            raise InputError(f"X[{i}] of shape {a.shape}: each cloud must have shape (n_points, 2)")
+        if not np.isfinite(a).all():
+            raise InputError(f"X[{i}] holds NaN or infinite coordinates; clouds must be finite")
+        clouds.append(a)
+    if not clouds:
+        raise InputError("X is empty: give at least one cloud")
+    return clouds
+
+
