@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
+import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
@@ -31,6 +35,29 @@ class Run:
 
 
 _ARRAYS = ("points", "offsets", "point_pose", "poses_true", "poses_dr", "pose_offsets", "labels", "split", "rooms", "images")
+#: the npz entry holding the sha256 of every other entry (:func:`content_checksum`)
+CHECKSUM = "checksum"
+
+
+def content_checksum(arrays: dict[str, np.ndarray]) -> str:
+    """sha256 of named arrays: each name, dtype, shape and bytes, in name order.
+
+    Any edited value, a dropped or added array, or a changed type gives another checksum.
+    """
+    digest = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        digest.update(f"{name}\0{a.dtype.str}\0{a.shape}\0".encode())
+        digest.update(a.tobytes())
+    return digest.hexdigest()
+
+
+class DatasetFileError(InputError):
+    """A dataset file that cannot be read, or whose checksum does not match; ``cause`` says why."""
+
+    def __init__(self, path: str | Path, cause: str):
+        super().__init__(f"{path}: not a readable gslbench dataset file ({cause}); regenerate it with `gslbench generate`")
+        self.cause = cause
 
 
 @dataclass
@@ -110,26 +137,47 @@ class Dataset:
         return self.points[self.offsets[i] : self.offsets[i + 1]]
 
     # ------------------------------------------------------------------ npz
-    def save_npz(self, path: str | Path) -> None:
-        """Write the npz exchange file (readable with plain numpy, no pickle)."""
+    def save_npz(self, path: str | Path | BinaryIO) -> None:
+        """Write the npz exchange file (readable with plain numpy, no pickle), with its checksum."""
         arrays = {name: getattr(self, name) for name in _ARRAYS}
         arrays["split"] = arrays["split"].astype("U5")
         arrays["rooms"] = arrays["rooms"].astype(str)
         if self.points_true is not None:
             arrays["points_true"] = self.points_true
-        np.savez_compressed(path, spec=np.array(self.spec_json), **arrays)
+        arrays["spec"] = np.array(self.spec_json)
+        np.savez_compressed(path, **arrays, **{CHECKSUM: np.array(content_checksum(arrays))})
 
     @classmethod
-    def load_npz(cls, path: str | Path) -> "Dataset":
-        """Read a file written by :meth:`save_npz`."""
+    def load_npz(cls, path: str | Path, require_checksum: bool = False) -> "Dataset":
+        """Read a file written by :meth:`save_npz`, verifying its checksum.
+
+        Parameters
+        ----------
+        path : str or Path
+        require_checksum : bool
+            Refuse a file without a checksum (the dataset cache); exchange files written before
+            checksums existed are read without one otherwise.
+
+        Raises
+        ------
+        DatasetFileError
+            The file is unreadable, truncated, lacks an array, or its checksum does not match.
+        """
         try:
             with np.load(path, allow_pickle=False) as npz:
-                data = {name: npz[name] for name in _ARRAYS}
-                spec_json = str(npz["spec"])
-                data["points_true"] = npz["points_true"] if "points_true" in npz.files else None
-        except (OSError, KeyError, ValueError) as exc:
-            raise InputError(f"{path}: not a gslbench dataset file ({exc}); regenerate it with `gslbench generate`") from None
-        return cls(spec_json=spec_json, **data)
+                arrays = {name: npz[name] for name in npz.files}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+            raise DatasetFileError(path, f"{type(exc).__name__}: {exc}") from None
+        missing = [name for name in (*_ARRAYS, "spec") if name not in arrays]
+        if missing:
+            raise DatasetFileError(path, f"no array {missing[0]!r}")
+        stored = arrays.pop(CHECKSUM, None)
+        if stored is None and require_checksum:
+            raise DatasetFileError(path, "no checksum")
+        if stored is not None and str(stored) != content_checksum(arrays):
+            raise DatasetFileError(path, "checksum mismatch: the file was changed after it was written")
+        data = {name: arrays[name] for name in _ARRAYS}
+        return cls(spec_json=str(arrays["spec"]), points_true=arrays.get("points_true"), **data)
 
     def spec_dict(self) -> dict:
         """The generating spec as a dict."""

@@ -1,4 +1,4 @@
-"""The one exception type for bad user input (room files, specs, configs)."""
+"""The one exception type for bad user input (room files, specs, configs), and one-line warnings."""
 
 
 class InputError(ValueError):
@@ -6,3 +6,10 @@ class InputError(ValueError):
 
     The CLI prints it to stderr without a traceback and exits with status 2.
     """
+
+
+def warn(message: str) -> None:
+    """Print one warning line to stderr (``gslbench: warning: ...``); the work goes on."""
+    import sys
+
+    print(f"gslbench: warning: {message}", file=sys.stderr, flush=True)

@@ -12,6 +12,7 @@ from gslbench.benchmark.harness.config import parse_dataset_table
 from gslbench.datasets.characters import digitize, gross_shift
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.safe_io import atomic_write
 from gslbench.datasets.simulator.generate import generate
 from gslbench.datasets.simulator.spec import DatasetSpec
 
@@ -89,8 +90,7 @@ def generate_command(config: Path | None, out: Path) -> int:
     if out.suffix != ".npz":
         raise InputError(f"--out {out}: the dataset file must end in .npz")
     dataset = generate(spec)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    dataset.save_npz(out)
+    atomic_write(out, dataset.save_npz)  # a link at --out is replaced, never written through
     print(f"rooms ({len(dataset.rooms)}, from {spec.rooms!r}): {', '.join(dataset.rooms)}")
     print(summary_table(dataset))
     print("miss: distance of a mapped point from where it truly is (uncorrupted mapping), after gross shifting")
@@ -102,6 +102,8 @@ def show_command(room: str, rooms: str = "builtin", config: Path | None = None, 
     """Draw a room, its trajectories, mapped points and character, without and with corruption."""
     from gslbench.benchmark.cli.show_figure import draw_room_figure
 
+    if out is not None and out.suffix.lower() != ".png":
+        raise InputError(f"--out {out}: the figure is a PNG image; give a file name ending in .png")
     spec = read_dataset_spec(config)
     path = draw_room_figure(room, rooms, spec, seed, out)
     print(f"wrote {path}")

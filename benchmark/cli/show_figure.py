@@ -10,6 +10,7 @@ from gslbench.datasets.characters import IMAGE_SHAPE, SPACE_HEIGHT_M, SPACE_WIDT
 from gslbench.datasets.simulator.corruption import stream_keys
 from gslbench.datasets.simulator.generate import SPLIT_IDS, RoomModel, SimulatedRun, simulate_run
 from gslbench.datasets.rooms import find_room
+from gslbench.datasets.safe_io import atomic_write, safe_file_name
 from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
 
 
@@ -87,8 +88,8 @@ def draw_room_figure(room_name: str, rooms: str, spec: DatasetSpec, seed: int, o
         ax.set_ylabel("y (m)")
     fig.suptitle(f"room {room.name!r} (seed {seed}, sonar {spec.sonar.transducers} x {spec.sonar.beam_deg:g}° cone)")
     fig.tight_layout()
-    path = Path(out) if out is not None else Path(f"{room.name}.png")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    # the default name comes from the room's name, made a plain file name in the current folder
+    path = Path(out) if out is not None else Path(safe_file_name(room.name, ".png"))
+    atomic_write(path, lambda f: fig.savefig(f, dpi=110, format="png"), root=path.parent if out is not None else Path.cwd())
     plt.close(fig)
     return path

@@ -13,8 +13,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from gslbench.datasets.bounds import bounded, finite_number
 from gslbench.datasets.errors import InputError
-from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
+from gslbench.datasets.simulator.spec import DatasetSpec
 from gslbench.methods.base import load_method, method_parameters
 
 from gslbench.benchmark.harness.dataset_options import DatasetOptions, parse_options, split_dataset_table
@@ -31,9 +32,6 @@ SPEC_AXES = {
     "furniture_shift_m": "test_furniture_shift_m",
     "furniture_remove": "test_furniture_remove",
 }
-#: the spec axes' ranges (DatasetSpec.from_mapping's: degrees, metres, probability)
-SPEC_AXIS_RANGES = {"start_heading_error_deg": (0.0, 180.0), "furniture_shift_m": (0.0, 16.0),
-                    "furniture_remove": (0.0, 1.0)}
 ROBUSTNESS_AXES = (*CORRUPTION_AXES, *SPEC_AXES)
 EXECUTION_KEYS = ("jobs", "backend", "scheduler")
 BACKENDS = ("loky", "dask")
@@ -188,6 +186,8 @@ def load_config(path: str | Path) -> BenchmarkConfig:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise InputError(f"{path}: cannot read the config ({exc.strerror or exc}); give an existing TOML file") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); save the config as UTF-8") from None
     try:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -278,10 +278,13 @@ def _seeds(table: Mapping[str, Any], seed: int, where: str) -> tuple[int, ...]:
     if "seed" in table:
         raise InputError(f"{where}: [dataset] has both seed and seeds; keep one (seeds = [0, 1, ...] runs each)")
     seeds = table["seeds"]
-    if not isinstance(seeds, list) or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
+    if not isinstance(seeds, list):
         raise InputError(f"{where}: [dataset].seeds = {seeds!r}: must be a list of integers >= 0")
     if not seeds:
         raise InputError(f"{where}: empty matrix: [dataset].seeds is empty; give at least one seed")
+    bounded(len(seeds), f"{where}: [dataset].seeds: the number of seeds", "seeds.count")
+    for s in seeds:
+        bounded(s, f"{where}: [dataset].seeds: seed", "seed")
     if len(set(seeds)) != len(seeds):
         raise InputError(f"{where}: [dataset].seeds = {seeds!r}: repeats a seed; list each seed once")
     return tuple(seeds)
@@ -323,6 +326,7 @@ def _method(table: Mapping[str, Any], where: str) -> MethodEntry:
                 f"{where}: unknown parameter {key!r} of method {name!r}; allowed: {', '.join(allowed) or 'none'}"
             )
         value = raw[key]
+        finite_number(value, f"{where}: params.{key}")
         values = tuple(_as_value(v) for v in value) if isinstance(value, list) else (_as_value(value),)
         if not values:
             raise InputError(f"{where}: empty matrix: params.{key} = []; give at least one value")
@@ -338,13 +342,9 @@ def _robustness(table: Any, where: str) -> Robustness:
     for axis in ROBUSTNESS_AXES:
         values = table.get(axis, [])
         values = values if isinstance(values, list) else [values]
-        for v in values:
-            if axis in SPEC_AXES:
-                lo, hi = SPEC_AXIS_RANGES[axis]
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
-                    raise InputError(f"{where}.{axis} = {v!r}: must be a number in [{lo:g}, {hi:g}]")
-            else:  # the same ranges as the dataset's corruption (§2.2.1-2.2.2)
-                Corruption(**{axis: v}).validate(where)
+        bounded(len(values), f"{where}.{axis}: the number of values", "robustness.values")
+        for v in values:  # the dataset's ranges (corruption: §2.2.1-2.2.2)
+            bounded(v, f"{where}.{axis}", SPEC_AXES[axis] if axis in SPEC_AXES else f"corruption.{axis}")
         labels = [f"{float(v):g}" for v in values]  # the condition names (runner.conditions)
         if len(set(labels)) != len(labels):
             raise InputError(f"{where}.{axis} = {values!r}: repeats a value (conditions are named "
@@ -357,9 +357,7 @@ def _execution(table: Any, where: str) -> Execution:
     if not isinstance(table, Mapping):
         raise InputError(f"{where} must be a table of {', '.join(EXECUTION_KEYS)}")
     _reject_unknown(table, EXECUTION_KEYS, where, "[execution]")
-    jobs = table.get("jobs", 1)
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise InputError(f"{where}.jobs = {jobs!r}: must be an integer >= 1")
+    jobs = bounded(table.get("jobs", 1), f"{where}.jobs", "jobs")
     backend = table.get("backend", "loky")
     if backend not in BACKENDS:
         raise InputError(f"{where}.backend = {backend!r}: must be one of {', '.join(BACKENDS)}")

@@ -5,16 +5,27 @@ last wrote each cell, bookkeeping). Only the parent process writes. A cell's row
 transaction, so a run killed at any moment leaves every cell either complete or absent: a
 rerun skips the complete ones and no row is lost or duplicated (``(cell_key, condition)`` is
 the primary key of ``results``).
+
+Before anything is written the file is recognised as ours (:mod:`gslbench.benchmark.harness.db_guard`:
+a marker table with the schema version); another program's database is refused unchanged, and
+every sqlite error becomes one line naming the file and the cause. The CSV export is atomic,
+through a temporary file of its own (:mod:`gslbench.datasets.safe_io`).
 """
 
 from __future__ import annotations
 
 import csv
+import functools
+import io
 import sqlite3
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence, TypeVar
 
+from gslbench.datasets.errors import InputError
+from gslbench.datasets.safe_io import write_text
+
+from gslbench.benchmark.harness.db_guard import database_errors, inspect_database, mark
 from gslbench.benchmark.harness.schema import RESULT_COLUMNS, RUN_COLUMNS
 
 DB_NAME = "results.sqlite"
@@ -22,6 +33,18 @@ CSV_NAME = "results.csv"
 
 #: row order of the CSV export (and of the report's reader)
 EXPORT_ORDER = ("method", "params", "seed", "condition", "cell_key")
+
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def _named_errors(method: _F) -> _F:
+    """Run a store method with its sqlite errors turned into one line naming the database."""
+    @functools.wraps(method)
+    def wrapper(self: "ResultStore", *args: Any, **kwargs: Any) -> Any:
+        with database_errors(self.path):
+            return method(self, *args, **kwargs)
+    return wrapper  # type: ignore[return-value]
 
 
 def utc_now() -> str:
@@ -36,13 +59,23 @@ class ResultStore:
     ----------
     out : Path
         The output directory (created if needed); the database is ``out / "results.sqlite"``.
+
+    Raises
+    ------
+    InputError
+        The database is a link, not a gslbench store (left unchanged), or cannot be opened.
     """
 
     def __init__(self, out: Path):
         out.mkdir(parents=True, exist_ok=True)
         self.path = out / DB_NAME
-        self.con = sqlite3.connect(self.path, timeout=30)
-        self._create()
+        if self.path.is_symlink():
+            raise InputError(f"{self.path}: is a symbolic link; gslbench never writes through links: "
+                             "remove the link or choose another --out")
+        self.version = inspect_database(self.path)  # refuses a foreign file before anything touches it
+        with database_errors(self.path):
+            self.con = sqlite3.connect(self.path, timeout=30)
+            self._create()
 
     def __enter__(self) -> "ResultStore":
         return self
@@ -58,6 +91,7 @@ class ResultStore:
         cols = ", ".join(f"{name} {kind}" for name, kind in RESULT_COLUMNS.items())
         run_cols = ", ".join(f"{name} {kind}" for name, kind in RUN_COLUMNS.items())
         with self.con:
+            mark(self.con)
             self.con.execute(f"CREATE TABLE IF NOT EXISTS results ({cols}, PRIMARY KEY (cell_key, condition))")
             self.con.execute(f"CREATE TABLE IF NOT EXISTS runs ({run_cols})")
             self.con.execute(
@@ -72,12 +106,14 @@ class ResultStore:
                         self.con.execute(f"ALTER TABLE {table} ADD COLUMN {name} {kind.replace(' NOT NULL', '')}")
 
     # ------------------------------------------------------------------ runs
+    @_named_errors
     def last_run(self) -> dict[str, Any] | None:
         """The latest row of ``runs`` as a dict, or ``None`` if this store has none."""
         cur = self.con.execute("SELECT * FROM runs ORDER BY started_at DESC, rowid DESC LIMIT 1")
         row = cur.fetchone()
         return None if row is None else dict(zip([d[0] for d in cur.description], row))
 
+    @_named_errors
     def start_run(self, run: dict[str, Any]) -> None:
         """Insert a ``runs`` row (keys of :data:`RUN_COLUMNS`; missing ones are NULL)."""
         unknown = set(run) - set(RUN_COLUMNS)
@@ -90,12 +126,14 @@ class ResultStore:
                 [run[n] for n in names],
             )
 
+    @_named_errors
     def finish_run(self, run_id: str, wall_s: float) -> None:
         """Record the end of a run that went to completion."""
         with self.con:
             self.con.execute("UPDATE runs SET finished_at = ?, wall_s = ? WHERE run_id = ?", (utc_now(), wall_s, run_id))
 
     # ------------------------------------------------------------------ cells
+    @_named_errors
     def completed(self, required: dict[str, Sequence[str]]) -> set[str]:
         """The cells that need no rerun.
 
@@ -120,6 +158,7 @@ class ResultStore:
                 done.add(key)
         return done
 
+    @_named_errors
     def write_cell(self, cell_key: str, rows: Sequence[dict[str, Any]], conditions: Iterable[str], run_id: str) -> None:
         """Replace a cell's rows in one transaction.
 
@@ -144,20 +183,21 @@ class ResultStore:
                 (cell_key, status, run_id, utc_now()),
             )
 
+    @_named_errors
     def rows(self) -> list[dict[str, Any]]:
         """Every ``results`` row as a dict, in :data:`EXPORT_ORDER`."""
         cur = self.con.execute(f"SELECT * FROM results ORDER BY {', '.join(EXPORT_ORDER)}")
         names = [d[0] for d in cur.description]
         return [dict(zip(names, row)) for row in cur]
 
+    @_named_errors
     def export_csv(self, path: Path) -> int:
         """Write every ``results`` row to ``path`` (NULL as an empty field); return the row count."""
         rows = self.rows()
-        tmp = path.with_name(path.name + ".tmp")
-        with tmp.open("w", newline="", encoding="utf-8") as f:
-            writer = csv.writer(f)
-            writer.writerow(RESULT_COLUMNS)
-            for row in rows:
-                writer.writerow(["" if row[n] is None else row[n] for n in RESULT_COLUMNS])
-        tmp.replace(path)
+        text = io.StringIO(newline="")
+        writer = csv.writer(text)
+        writer.writerow(RESULT_COLUMNS)
+        for row in rows:
+            writer.writerow(["" if row[n] is None else row[n] for n in RESULT_COLUMNS])
+        write_text(path, text.getvalue())  # a temporary file of this writer alone, then an atomic rename
         return len(rows)

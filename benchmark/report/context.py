@@ -13,6 +13,7 @@ import pandas as pd
 
 from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report.figures import method_colors
+from gslbench.datasets.safe_io import safe_mkdir
 
 
 @dataclass
@@ -67,7 +68,7 @@ class ReportContext:
 
     def figure(self, name: str, caption: str, draw: Callable[[Path], None]) -> str:
         """Draw a figure into ``figures_dir/name`` and return its markdown: the image and a numbered caption."""
-        self.figures_dir.mkdir(parents=True, exist_ok=True)
+        safe_mkdir(self.figures_dir, self.figures_dir.parent)  # a link at OUT/figures is refused
         draw(self.figures_dir / name)
         self._figures.append(name)
         return f"![{caption}]({self.figures_link}/{name})\n\n*Figure {len(self._figures)}. {caption}*"

@@ -28,7 +28,8 @@ from scipy import stats
 from gslbench.datasets.errors import InputError
 from gslbench.methods.base import load_method, method_parameters
 
-from gslbench.benchmark.harness.schema import RESULT_COLUMNS
+from gslbench.benchmark.harness.db_guard import check_typed_columns, database_errors, inspect_database
+from gslbench.benchmark.harness.schema import RESULT_COLUMNS, RUN_COLUMNS
 
 #: robustness axis -> the ``results`` column holding its test value (corruption, heading, furniture)
 AXIS_COLUMNS: dict[str, str] = {
@@ -107,21 +108,25 @@ def load_report_data(results_dir: Path) -> ReportData:
     Raises
     ------
     InputError
-        If the database or its ``results`` table is missing.
+        If the database is missing, not a gslbench store, damaged, or hand-edited (a number
+        column holding text, a config that is not JSON).
     """
     db = Path(results_dir) / "results.sqlite"
     if not db.is_file():
         raise InputError(f"{db}: no results database; run `gslbench run CONFIG --out {results_dir}` first")
-    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
-    try:
-        tables = {row[0] for row in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-        if "results" not in tables:
-            raise InputError(f"{db}: no table 'results'; it is not a gslbench results database")
-        results = pd.read_sql("SELECT * FROM results", con)
-        runs = (pd.read_sql("SELECT * FROM runs ORDER BY started_at, run_id", con) if "runs" in tables
-                else pd.DataFrame())
-    finally:
-        con.close()
+    if inspect_database(db) is None:
+        raise InputError(f"{db}: an empty results database; run `gslbench run CONFIG --out {results_dir}` first")
+    with database_errors(db):
+        con = sqlite3.connect(f"{db.resolve().as_uri()}?mode=ro", uri=True)
+        try:
+            tables = {row[0] for row in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            results = pd.read_sql("SELECT * FROM results", con)
+            runs = (pd.read_sql("SELECT * FROM runs ORDER BY started_at, run_id", con) if "runs" in tables
+                    else pd.DataFrame())
+        finally:
+            con.close()
+    check_typed_columns(results, RESULT_COLUMNS, db, "results")
+    check_typed_columns(runs, RUN_COLUMNS, db, "runs")
     for column in RESULT_COLUMNS:  # a database written before a column existed: NULL, as the store migrates it
         if column not in results:
             results[column] = None
@@ -131,7 +136,16 @@ def load_report_data(results_dir: Path) -> ReportData:
         results.loc[rooms_rows & results[column].isna(), column] = 0.0
     config: dict[str, Any] = {}
     if len(runs) and isinstance(runs["config_json"].iloc[-1], str):
-        config = json.loads(runs["config_json"].iloc[-1])
+        try:
+            config = json.loads(runs["config_json"].iloc[-1])
+        except json.JSONDecodeError as exc:
+            config = None
+            reason = str(exc)
+        else:
+            reason = "not a JSON object"
+        if not isinstance(config, dict):
+            raise InputError(f"{db}: table runs, column config_json of run {runs['run_id'].iloc[-1]} is {reason}; "
+                             "the database was edited by hand: restore it or rerun into another --out")
     return ReportData(results_dir=Path(results_dir), results=results.reset_index(drop=True), runs=runs, config=config)
 
 

@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 from gslbench.benchmark.report import paper_figures as paper
 from gslbench.benchmark.report.data import AXIS_LABELS, CORRUPTION_AXIS_NAMES
 from gslbench.datasets.characters import SPACE_HEIGHT_M, SPACE_WIDTH_M
+from gslbench.datasets.safe_io import atomic_write
 
 _DPI = 100
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "<", ">")
@@ -48,7 +49,7 @@ def _figure(width: float, height: float) -> Figure:
 
 
 def _save(fig: Figure, path: Path) -> None:
-    fig.savefig(path, dpi=_DPI, format="png", metadata={"Software": None})
+    atomic_write(path, lambda f: fig.savefig(f, dpi=_DPI, format="png", metadata={"Software": None}))
 
 
 def _err(ci: pd.Series) -> np.ndarray:

@@ -19,6 +19,7 @@ from gslbench.benchmark.report import studies as studies
 from gslbench.benchmark.report.context import ReportContext
 from gslbench.benchmark.report.data import load_report_data
 from gslbench.benchmark.report.gallery import room_characters
+from gslbench.datasets.safe_io import safe_mkdir, write_text
 
 Section = Callable[[ReportContext], "str | None"]
 
@@ -71,14 +72,15 @@ def write_report(results_dir: Path, out: Path | None = None) -> Path:
     Raises
     ------
     InputError
-        If ``results_dir`` holds no results database.
+        If ``results_dir`` holds no results database, or a folder on the way is a symbolic link.
     """
     results_dir = Path(results_dir)
+    root = results_dir if out is None else Path(out).parent  # the folder the report may be written in
     out = Path(out) if out is not None else results_dir / "report.md"
     data = load_report_data(results_dir)
     figures_dir = results_dir / "figures"
-    out.parent.mkdir(parents=True, exist_ok=True)
+    safe_mkdir(out.parent, root)
     link = Path(os.path.relpath(figures_dir.resolve(), out.parent.resolve())).as_posix()
     ctx = ReportContext(data=data, figures_dir=figures_dir, figures_link=link)
-    out.write_text(render(ctx, results_dir.resolve().name), encoding="utf-8")
+    write_text(out, render(ctx, results_dir.resolve().name), root)  # a link at report.md is replaced, never followed
     return out

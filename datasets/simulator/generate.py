@@ -8,7 +8,6 @@ test trajectories (paired draws). Sets are ordered train first, then test, room 
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
@@ -18,8 +17,9 @@ import numpy as np
 from gslbench.datasets.characters import IMAGE_SHAPE, room_character
 from gslbench.datasets.simulator.corruption import FURNITURE, SONAR, stream_keys
 from gslbench.datasets.simulator.cspace import FreeSpace, free_space
-from gslbench.datasets.dataset import Dataset
-from gslbench.datasets.errors import InputError
+from gslbench.datasets.dataset import Dataset, DatasetFileError
+from gslbench.datasets.errors import InputError, warn
+from gslbench.datasets.safe_io import atomic_write
 from gslbench.datasets.simulator.furniture import change_furniture
 from gslbench.datasets.simulator.robot import explore
 from gslbench.datasets.rooms import Room, load_rooms
@@ -188,9 +188,10 @@ def generate(spec: DatasetSpec, splits: Sequence[str] = ("train", "test")) -> Da
 def load_or_generate(spec: DatasetSpec, cache_dir: str | Path | None = None) -> Dataset:
     """The spec's dataset from ``cache_dir/<spec.key()>.npz``, generating and caching it if absent.
 
-    With ``cache_dir=None`` nothing is cached. A cache file that cannot be read, or that holds
-    another spec, is regenerated. Writes are atomic (a temporary file renamed into place), so
-    parallel workers may share a cache folder.
+    With ``cache_dir=None`` nothing is cached. A cache file is verified on load (its checksum,
+    :meth:`Dataset.load_npz`): one that is damaged, altered, or holds another spec is
+    regenerated, with a warning. Writes are atomic through a temporary file of this writer
+    (:func:`gslbench.datasets.safe_io.atomic_write`), so parallel workers may share a cache folder.
     """
     if cache_dir is None:
         return generate(spec)
@@ -198,14 +199,13 @@ def load_or_generate(spec: DatasetSpec, cache_dir: str | Path | None = None) -> 
     path = folder / f"{spec.key()}.npz"
     if path.exists():
         try:
-            cached = Dataset.load_npz(path)
+            cached = Dataset.load_npz(path, require_checksum=True)
+        except DatasetFileError as exc:
+            warn(f"{path}: cached dataset is damaged or was altered ({exc.cause}); regenerating it")
+        else:
             if cached.spec_json == spec.canonical_json():
                 return cached
-        except InputError:
-            pass
+            warn(f"{path}: cached dataset holds another spec; regenerating it")
     dataset = generate(spec)
-    folder.mkdir(parents=True, exist_ok=True)
-    tmp = folder / f"{spec.key()}.tmp-{os.getpid()}.npz"
-    dataset.save_npz(tmp)
-    os.replace(tmp, path)
+    atomic_write(path, dataset.save_npz, root=folder)
     return dataset

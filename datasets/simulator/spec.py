@@ -13,6 +13,7 @@ import json
 from dataclasses import dataclass, field, fields
 from typing import Any, Mapping
 
+from gslbench.datasets.bounds import bounded
 from gslbench.datasets.errors import InputError
 
 
@@ -36,10 +37,8 @@ class Corruption:
 
     def validate(self, where: str) -> "Corruption":
         """Raise :class:`InputError` naming ``where`` if a range is out of bounds; return self."""
-        for name, lo, hi in (("sonar", 0.0, 1.0), ("rotation_deg", 0.0, 180.0), ("translation", 0.0, 1.0)):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or isinstance(value, bool) or not lo <= value <= hi:
-                raise InputError(f"{where}.{name} = {value!r}: must be a number in [{lo:g}, {hi:g}]")
+        for name in ("sonar", "rotation_deg", "translation"):
+            bounded(getattr(self, name), f"{where}.{name}", f"corruption.{name}")
         return self
 
 
@@ -160,6 +159,9 @@ class DatasetSpec:
 
         ``seeds`` (a list, used by the harness) is accepted and ignored here; ``seed`` sets the seed.
 
+        Every number goes through :func:`gslbench.datasets.bounds.bounded` (ranges:
+        :data:`gslbench.datasets.bounds.BOUNDS`).
+
         Raises
         ------
         InputError
@@ -172,26 +174,15 @@ class DatasetSpec:
         kwargs: dict[str, Any] = {}
         for name in ("train_corruption", "test_corruption"):
             if name in table:
-                kwargs[name] = _sub(Corruption, table[name], f"{where}.{name}").validate(f"{where}.{name}")
+                kwargs[name] = _sub(Corruption, table[name], f"{where}.{name}")
         if "sonar" in table:
-            kwargs["sonar"] = _validate_sonar(_sub(SonarSpec, table["sonar"], f"{where}.sonar"), f"{where}.sonar")
+            kwargs["sonar"] = _validate_sonar(_sub(SonarSpec, table["sonar"], f"{where}.sonar", "sonar"), f"{where}.sonar")
         if "exploration" in table:
-            kwargs["exploration"] = _validate_exploration(
-                _sub(ExplorationSpec, table["exploration"], f"{where}.exploration"), f"{where}.exploration"
-            )
-        for name in ("train_per_room", "test_per_room", "seed"):
+            kwargs["exploration"] = _sub(ExplorationSpec, table["exploration"], f"{where}.exploration", "exploration")
+        for name in ("train_per_room", "test_per_room", "seed", "start_heading_error_deg",
+                     "test_furniture_shift_m", "test_furniture_remove"):
             if name in table:
-                kwargs[name] = _int(table[name], f"{where}.{name}", minimum=0)
-        if "start_heading_error_deg" in table:
-            kwargs["start_heading_error_deg"] = _number(
-                table["start_heading_error_deg"], f"{where}.start_heading_error_deg", 0.0, 180.0
-            )
-        if "test_furniture_shift_m" in table:
-            kwargs["test_furniture_shift_m"] = _number(
-                table["test_furniture_shift_m"], f"{where}.test_furniture_shift_m", 0.0, 16.0
-            )
-        if "test_furniture_remove" in table:
-            kwargs["test_furniture_remove"] = _number(table["test_furniture_remove"], f"{where}.test_furniture_remove", 0.0, 1.0)
+                kwargs[name] = bounded(table[name], f"{where}.{name}", name)
         if "rooms" in table:
             if not isinstance(table["rooms"], str) or not table["rooms"]:
                 raise InputError(f"{where}.rooms = {table['rooms']!r}: must be \"builtin\" or a folder of room files")
@@ -205,47 +196,15 @@ def _reject_unknown(table: Mapping[str, Any], allowed: set[str], where: str) -> 
         raise InputError(f"{where}: unknown key {unknown[0]!r}; allowed keys: {', '.join(sorted(allowed))}")
 
 
-def _sub(kind: type, value: Any, where: str) -> Any:
+def _sub(kind: type, value: Any, where: str, prefix: str = "corruption") -> Any:
+    """A sub-table (corruption, sonar, exploration) with every value through :func:`bounded`."""
     if not isinstance(value, Mapping):
         raise InputError(f"{where} = {value!r}: must be a table of {', '.join(f.name for f in fields(kind))}")
     _reject_unknown(value, {f.name for f in fields(kind)}, where)
-    for f in fields(kind):
-        if f.name in value and (isinstance(value[f.name], bool) or not isinstance(value[f.name], (int, float))):
-            raise InputError(f"{where}.{f.name} = {value[f.name]!r}: must be a number")
-    return kind(**{k: (int(v) if isinstance(getattr(kind(), k), int) else float(v)) for k, v in value.items()})
-
-
-def _number(value: Any, where: str, lo: float, hi: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
-        raise InputError(f"{where} = {value!r}: must be a number in [{lo:g}, {hi:g}]")
-    return float(value)
-
-
-def _int(value: Any, where: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise InputError(f"{where} = {value!r}: must be an integer >= {minimum}")
-    return value
+    return kind(**{k: bounded(v, f"{where}.{k}", f"{prefix}.{k}") for k, v in value.items()})
 
 
 def _validate_sonar(s: SonarSpec, where: str) -> SonarSpec:
-    if s.transducers < 1:
-        raise InputError(f"{where}.transducers = {s.transducers}: must be >= 1")
-    _number(s.beam_deg, f"{where}.beam_deg", 0.0, 180.0)
-    _number(s.incidence_cutoff_deg, f"{where}.incidence_cutoff_deg", 0.0, 90.0)
-    if not 0 <= s.min_range < s.max_range:
+    if not s.min_range < s.max_range:
         raise InputError(f"{where}: min_range {s.min_range} and max_range {s.max_range} must satisfy 0 <= min < max")
-    if s.sub_rays < 1:
-        raise InputError(f"{where}.sub_rays = {s.sub_rays}: must be >= 1")
     return s
-
-
-def _validate_exploration(e: ExplorationSpec, where: str) -> ExplorationSpec:
-    if e.waypoints < 0:
-        raise InputError(f"{where}.waypoints = {e.waypoints}: must be >= 0")
-    if e.min_leg_m < 0:
-        raise InputError(f"{where}.min_leg_m = {e.min_leg_m}: must be >= 0")
-    if e.fire_every_m <= 0:
-        raise InputError(f"{where}.fire_every_m = {e.fire_every_m}: must be > 0")
-    if not 0 < e.robot_radius_m <= 1.0:
-        raise InputError(f"{where}.robot_radius_m = {e.robot_radius_m}: must be in (0, 1] metres")
-    return e
