@@ -77,7 +77,7 @@ BOUNDS: dict[str, Bound] = {
     # [execution] and --jobs
     "jobs": Bound(1, 256, integer=True),
     # room files: vertices over the boundary and every obstacle (the built-in rooms have < 60)
-    "room.vertices": Bound(3, 2000, integer=True),
+    "room.vertices": Bound(0, 1000, integer=True),
     "room.files": Bound(1, 500, integer=True),
     "room.file_bytes": Bound(1, 10_000_000, integer=True),
 }

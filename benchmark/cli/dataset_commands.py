@@ -34,6 +34,8 @@ def read_dataset_spec(config: Path | None) -> DatasetSpec:
         data = tomllib.loads(Path(config).read_text(encoding="utf-8"))
     except OSError as exc:
         raise InputError(f"{config}: cannot read the config ({exc.strerror or exc}); give an existing TOML file") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{config}: not UTF-8 text (byte {exc.start}: {exc.reason}); save the config as UTF-8") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{config}: not valid TOML ({exc})") from None
     spec, seeds, options = parse_dataset_table(data.get("dataset", {}), Path(config))

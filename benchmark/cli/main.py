@@ -51,6 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--force", action="store_true", help="accept a changed config in an existing OUT; its old rows are kept beside the new ones")
     run.add_argument("--quiet", action="store_true", help="log lines instead of a progress bar")
     run.add_argument("--no-report", action="store_true", help="do not write the report at the end")
+    run.add_argument("--wait", type=float, default=0.0, metavar="SECONDS",
+                     help="wait up to SECONDS for another run on the same OUT to finish (default: refuse at once)")
 
     rep = sub.add_parser("report", help="write the markdown report of a results directory")
     rep.add_argument("dir", type=Path)
@@ -80,7 +82,7 @@ def dispatch(args: argparse.Namespace) -> int:
 
         return run_command(
             args.config, args.out, jobs=args.jobs, scheduler=args.scheduler,
-            force=args.force, quiet=args.quiet, report=not args.no_report,
+            force=args.force, quiet=args.quiet, report=not args.no_report, wait=args.wait,
         )
     if args.command == "report":
         from gslbench.benchmark.report.writer import write_report
@@ -102,15 +104,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as exc:
         print(f"gslbench {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except sqlite3.DatabaseError as exc:
-        print(f"gslbench {args.command}: error: not a gslbench results database ({exc}); "
-              "choose another --out or remove the file", file=sys.stderr)
+    except sqlite3.DatabaseError as exc:  # the store names its file (db_guard); this is a last resort
+        print(f"gslbench {args.command}: error: results database: {exc}; check the file and its folder "
+              "(nothing was removed)", file=sys.stderr)
         return 2
     except OSError as exc:  # a path the user gave cannot be read or written
         where = f" {exc.filename}" if exc.filename else ""
         print(f"gslbench {args.command}: error:{where}: {exc.strerror or exc}; check the path", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        print(f"gslbench {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except SystemError as exc:  # Ctrl-C inside a compiled kernel surfaces as SystemError
+        if not isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
+            raise
         print(f"gslbench {args.command}: interrupted", file=sys.stderr)
         return 130
 

@@ -11,13 +11,16 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import signal
 import sys
 import time
 import uuid
 from contextlib import ExitStack
 from pathlib import Path
 
+from gslbench.datasets.bounds import bounded
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.safe_io import safe_mkdir
 
 from gslbench.benchmark.harness.backends import backend_name, dask_client, execute
 from gslbench.benchmark.harness.config import BenchmarkConfig, Execution, load_config
@@ -27,7 +30,10 @@ from gslbench.benchmark.harness.provenance import git_commit, machine, package_v
 from gslbench.benchmark.harness.runner import (
     Condition, cache_path, conditions, generate_datasets, needed_specs, run_cell, skipped_row,
 )
-from gslbench.benchmark.harness.store import CSV_NAME, ResultStore, utc_now
+from gslbench.benchmark.harness.lock import out_lock
+from gslbench.benchmark.harness.preflight import check_datasets
+from gslbench.benchmark.harness.signals import stop_on_signals
+from gslbench.benchmark.harness.store import CSV_NAME, DB_NAME, ResultStore, utc_now
 
 
 def _say(message: str) -> None:
@@ -38,9 +44,7 @@ def effective_execution(config: BenchmarkConfig, jobs: int | None, scheduler: st
     """``[execution]`` with the command-line overrides applied (``--scheduler`` implies Dask)."""
     execution = config.execution
     if jobs is not None:
-        if jobs < 1:
-            raise InputError(f"--jobs {jobs}: must be an integer >= 1")
-        execution = dataclasses.replace(execution, jobs=jobs)
+        execution = dataclasses.replace(execution, jobs=bounded(jobs, "--jobs", "jobs"))
     if scheduler is not None:
         execution = dataclasses.replace(execution, backend="dask", scheduler=scheduler)
     return execution
@@ -61,10 +65,10 @@ def _check_same_config(store: ResultStore, config: BenchmarkConfig, out: Path, f
 def _generate(config: BenchmarkConfig, cells: list[Cell], cache: Path, execution: Execution, quiet: bool) -> None:
     """Generate every dataset the cells need and the cache lacks, on this machine (the cache is
     here; Dask workers that cannot see it regenerate what they need)."""
+    safe_mkdir(cache, cache.parent)  # a link at OUT/cache is refused
     specs = [s for s in needed_specs(cells, config.robustness) if not cache_path(s, cache).exists()]
     if not specs:
         return
-    cache.mkdir(parents=True, exist_ok=True)
     progress = Progress(total=len(specs), desc="datasets", quiet=quiet, failures=False)
     try:
         for _ in generate_datasets(specs, cache, execution.jobs):
@@ -129,23 +133,21 @@ def _run_cells(store: ResultStore, plan: _Plan, n_cells: int, cache: Path, execu
     by_key = {c.key: c for c in plan.to_run}
     tasks = [(c, plan.conditions[c.spec.key()], str(cache)) for c in plan.to_run]
     failures = 0
+    jobs = min(execution.jobs, len(tasks))  # no idle workers
     try:
-        for key, rows in execute(run_cell, tasks, backend=execution.backend, jobs=execution.jobs):
+        for key, rows in execute(run_cell, tasks, backend=execution.backend, jobs=jobs):
             store.write_cell(key, rows, plan.wanted[key], run_id)
             failed = rows[0]["status"] == "failed"
             failures += failed
             progress.update(_label(by_key[key], rows), failed=failed)
-    except BaseException:
+    finally:
         progress.close()
-        _say(f"stopped: every finished cell is saved in {store.path}; rerun the same command to resume")
-        raise
-    progress.close()
     return failures
 
 
 def run_command(
     config: Path, out: Path, *, jobs: int | None = None, scheduler: str | None = None,
-    force: bool = False, quiet: bool = False, report: bool = True,
+    force: bool = False, quiet: bool = False, report: bool = True, wait: float = 0.0,
 ) -> int:
     """Run (or resume) the benchmark of ``config`` into ``out``.
 
@@ -165,26 +167,46 @@ def run_command(
         One log line per finished cell instead of a progress bar.
     report : bool
         Write the report (``gslbench.benchmark.report.writer.write_report``) at the end.
+    wait : float
+        Seconds to wait for another run holding OUT's lock (0: refuse at once).
 
     Returns
     -------
     int
-        0, or 1 if a cell failed (its row says why; a rerun retries it).
+        0; 1 if a cell failed (its row says why; a rerun retries it); 128 + the signal number
+        if Ctrl-C or SIGTERM stopped it (finished cells and the CSV are saved).
 
     Raises
     ------
     InputError
-        Bad config, a changed config without ``force``, an unreachable scheduler.
+        Bad config or room file, work too large for this machine, a changed config without
+        ``force``, an unreachable scheduler, OUT in use by another run, a foreign database.
     """
     started = time.perf_counter()
     cfg = load_config(config)
     execution = effective_execution(cfg, jobs, scheduler)
     cells = expand(cfg)
+    # before anything is written: bad room files, work that cannot fit
+    check_datasets(needed_specs(cells, cfg.robustness), execution.jobs, str(cfg.path))
     out = Path(out).resolve()
     backend = backend_name(execution.backend, execution.jobs)
+    try:
+        with stop_on_signals():
+            return _run(cfg, cells, execution, backend, out, force, quiet, report, wait, started)
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: the CSV is exported, the workers are gone
+        signum = getattr(exc, "signum", signal.SIGINT)
+        _say(f"stopped by {signal.Signals(signum).name}: every finished cell is saved in {out / DB_NAME} "
+             f"and {out / CSV_NAME}; rerun the same command to resume")
+        return 128 + signum
+
+
+def _run(cfg: BenchmarkConfig, cells: list[Cell], execution: Execution, backend: str, out: Path, force: bool,
+         quiet: bool, report: bool, wait: float, started: float) -> int:
     with ExitStack() as stack:
         if backend == "dask":  # before anything is written: an unreachable scheduler is bad input
             stack.enter_context(dask_client(execution.scheduler))
+        out.mkdir(parents=True, exist_ok=True)
+        stack.enter_context(out_lock(out, wait))  # one run per OUT
         store = stack.enter_context(ResultStore(out))
         _check_same_config(store, cfg, out, force)
         run_id = _record_run(store, cfg, cells, execution, backend)

@@ -35,7 +35,7 @@ def dask_client(scheduler: str) -> Iterator[Any]:
 
     try:
         client = Client(scheduler, set_as_default=True)
-    except (OSError, TimeoutError) as exc:
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:  # unreachable, or not an address
         raise InputError(
             f"--scheduler {scheduler}: cannot reach the Dask scheduler ({exc}); start one "
             "(`dask scheduler`, then `dask worker ADDR` on each machine) or check the address"
@@ -64,8 +64,13 @@ def execute(fn: Callable[..., Any], tasks: Sequence[tuple], *, backend: str, job
             yield fn(*task)
         return
     n_jobs = -1 if name == "dask" else jobs
-    with parallel_config(backend=name, n_jobs=n_jobs):
-        yield from Parallel(return_as="generator_unordered", batch_size=1)(delayed(fn)(*task) for task in tasks)
+    try:
+        with parallel_config(backend=name, n_jobs=n_jobs):
+            yield from Parallel(return_as="generator_unordered", batch_size=1)(delayed(fn)(*task) for task in tasks)
+    except BaseException:  # stopped (Ctrl-C, SIGTERM) or failed: no worker may outlive the run
+        if name == "loky":
+            get_reusable_executor(reuse=True).shutdown(wait=False, kill_workers=True)
+        raise
     if name == "loky":
         # all tasks are done: free the idle workers' memory (their memoized datasets) now
         # rather than after loky's idle timeout, while the report is written

@@ -37,6 +37,7 @@ from gslbench.methods.base import load_method
 from gslbench.benchmark.harness.config import CORRUPTION_AXES, SPEC_AXES, Robustness
 from gslbench.benchmark.harness.matrix import Cell, canonical_json
 from gslbench.benchmark.harness.schema import RESULT_COLUMNS
+from gslbench.benchmark.harness.signals import quiet_worker
 from gslbench.benchmark.harness.splits import UNKNOWN, Split, digits_splits, room_split
 
 
@@ -119,6 +120,7 @@ def cache_path(spec: DatasetSpec, cache_dir: Path) -> Path:
 
 def ensure_dataset(spec: DatasetSpec, cache_dir: str) -> str:
     """Generate ``spec``'s dataset into ``cache_dir`` unless it is there already; return its key."""
+    quiet_worker()
     load_or_generate(spec, cache_dir=Path(cache_dir))
     return spec.key()
 
@@ -139,8 +141,12 @@ def generate_datasets(specs: Sequence[DatasetSpec], cache_dir: Path, jobs: int) 
         futures = [pool.submit(ensure_dataset, spec, str(cache_dir)) for spec in specs]
         for future in as_completed(futures):
             yield future.result()
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    except BaseException:  # stopped (Ctrl-C, SIGTERM) or failed: no worker may outlive the run
+        for process in list((getattr(pool, "_processes", None) or {}).values()):
+            process.kill()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
 
 
 def load_dataset(spec: DatasetSpec, cache_dir: str | None, keep: int = 1) -> Dataset:
@@ -293,6 +299,7 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
         single ``"failed"`` row naming the phase and the error if anything raised.
     """
     phase = _Phase()
+    quiet_worker()
     try:
         cls = load_method(cell.method)
         phase.name = "load dataset"

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from gslbench.datasets.characters import SPACE_HEIGHT_M, SPACE_WIDTH_M
+from gslbench.datasets.bounds import bounded
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.simulator.geometry import points_in_polygon, polygon_edges, segment_intersections, self_intersection, signed_area
 
@@ -82,6 +83,7 @@ def room_files(rooms: str | Path = "builtin") -> list[Any]:
     files = sorted(path.glob("*.json"))
     if not files:
         raise InputError(f"{path}: no *.json room files in this folder; add room files or use \"builtin\"")
+    bounded(len(files), f"{path}: the number of room files", "room.files")
     return files
 
 
@@ -117,6 +119,7 @@ def load_room_file(path: str | Path) -> Room:
     """Load and validate one room file (see :func:`parse_room`)."""
     path = Path(path)
     try:
+        bounded(path.stat().st_size, f"{path}: file size in bytes", "room.file_bytes")
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: cannot read the room file ({exc.__class__.__name__}: {exc}); check the path") from None
@@ -163,6 +166,8 @@ def parse_room(text: str, source: str) -> Room:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(f"{source}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg}); fix the syntax") from None
+    except RecursionError:
+        raise InputError(f"{source}: JSON nested too deeply; a room file is an object of vertex lists (see DESIGN.md)") from None
     if not isinstance(data, dict):
         raise InputError(f"{source}: top level must be a JSON object with \"name\", \"boundary\" and \"obstacles\"")
     for key in _REQUIRED:
@@ -181,6 +186,9 @@ def parse_room(text: str, source: str) -> Room:
     raw_obstacles = data.get("obstacles", [])
     if not isinstance(raw_obstacles, list):
         raise InputError(f"{source}: obstacles: must be a list of polygons")
+    # the validation below compares every edge with every other: bound the vertices first
+    n_vertices = sum(len(p) if isinstance(p, list) else 0 for p in [data["boundary"], *raw_obstacles])
+    bounded(n_vertices, f"{source}: vertices (boundary and obstacles together)", "room.vertices")
     obstacles = [_polygon(o, source, f"obstacles[{i}]") for i, o in enumerate(raw_obstacles)]
     _check_size(boundary, source)
     for i, obstacle in enumerate(obstacles):

@@ -21,7 +21,7 @@ from gslbench.datasets.dataset import Dataset, DatasetFileError
 from gslbench.datasets.errors import InputError, warn
 from gslbench.datasets.safe_io import atomic_write
 from gslbench.datasets.simulator.furniture import change_furniture
-from gslbench.datasets.simulator.robot import explore
+from gslbench.datasets.simulator.robot import MAX_FIRINGS, explore
 from gslbench.datasets.rooms import Room, load_rooms
 from gslbench.datasets.simulator.sonar import N_SECTORS, RoomGeometry, cone_offsets, map_points, ring_offsets, ring_ranges
 from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
@@ -95,10 +95,16 @@ def simulate_run(model: RoomModel, keys: np.ndarray, corruption: Corruption, spe
         Sonar ring, exploration and start heading error.
     """
     ex, so, sp, g = spec.exploration, spec.sonar, model.space, model.geometry
-    poses_true, poses_dr, sw = explore(
-        sp.free, sp.cells, sp.x0, sp.y0, sp.cell, keys, ex.waypoints, ex.min_leg_m, ex.fire_every_m,
-        np.radians(corruption.rotation_deg), corruption.translation, np.radians(spec.start_heading_error_deg),
-    )
+    try:
+        poses_true, poses_dr, sw = explore(
+            sp.free, sp.cells, sp.x0, sp.y0, sp.cell, keys, ex.waypoints, ex.min_leg_m, ex.fire_every_m,
+            np.radians(corruption.rotation_deg), corruption.translation, np.radians(spec.start_heading_error_deg),
+        )
+    except ValueError as exc:
+        if "MAX_FIRINGS" not in str(exc):
+            raise
+        raise InputError(f"{model.room.source}: exploration exceeded {MAX_FIRINGS} firings in one data set; "
+                         "lower [dataset.exploration].waypoints or raise fire_every_m") from None
     ring = ring_offsets(so.transducers)
     ranges, rays = ring_ranges(
         poses_true, ring, cone_offsets(so.beam_deg, so.sub_rays), g.segs, g.normals, g.seg_vertex, g.verts,

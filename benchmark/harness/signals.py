@@ -1,0 +1,66 @@
+"""Stopping cleanly on Ctrl-C (SIGINT) and SIGTERM.
+
+While :func:`stop_on_signals` lasts, both signals raise :class:`Stopped` (a
+``KeyboardInterrupt``) in the parent, which then kills its workers, exports the CSV and
+prints one line (the ``gslbench`` command's exit status is 128 + the signal number). The
+store needs nothing: a cell's rows are one transaction, so a stopped run leaves every cell
+complete or absent.
+
+Workers leave SIGINT to the parent (:func:`quiet_worker`): Ctrl-C reaches every process of
+the terminal's process group, and a worker that died of it would print a traceback. The
+parent recognises its workers by :data:`PARENT_ENV`, which it sets before starting them.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+from contextlib import contextmanager
+from typing import Any, Iterator
+
+#: environment variable holding the pid of the gslbench process that started the workers
+PARENT_ENV = "GSLBENCH_PARENT_PID"
+_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class Stopped(KeyboardInterrupt):
+    """The run was asked to stop by a signal.
+
+    Attributes
+    ----------
+    signum : int
+    """
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _raise(signum: int, frame: Any) -> None:
+    raise Stopped(signum)
+
+
+@contextmanager
+def stop_on_signals() -> Iterator[None]:
+    """SIGINT and SIGTERM raise :class:`Stopped` in the main thread while the context lasts.
+
+    Outside the main thread (a library caller's worker thread) nothing is installed.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    os.environ[PARENT_ENV] = str(os.getpid())
+    previous = {s: signal.signal(s, _raise) for s in _SIGNALS}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def quiet_worker() -> None:
+    """In a worker process of a gslbench run: ignore SIGINT (the parent stops the workers)."""
+    parent = os.environ.get(PARENT_ENV)
+    if parent and parent != str(os.getpid()) and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
