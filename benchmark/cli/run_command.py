@@ -20,7 +20,7 @@ from pathlib import Path
 
 from gslbench.datasets.bounds import bounded
 from gslbench.datasets.errors import InputError
-from gslbench.datasets.safe_io import safe_mkdir
+from gslbench.datasets.safe_io import check_inside, safe_mkdir
 
 from gslbench.benchmark.harness.backends import backend_name, dask_client, execute
 from gslbench.benchmark.harness.config import BenchmarkConfig, Execution, load_config
@@ -207,6 +207,9 @@ def _run(cfg: BenchmarkConfig, cells: list[Cell], execution: Execution, backend:
             stack.enter_context(dask_client(execution.scheduler))
         out.mkdir(parents=True, exist_ok=True)
         stack.enter_context(out_lock(out, wait))  # one run per OUT
+        safe_mkdir(out / "cache", out)  # links at OUT/cache or OUT/figures are refused now, not after the run
+        if report:
+            check_inside(out / "figures" / "report.png", out)
         store = stack.enter_context(ResultStore(out))
         _check_same_config(store, cfg, out, force)
         run_id = _record_run(store, cfg, cells, execution, backend)

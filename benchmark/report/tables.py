@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from typing import Any
 
 import pandas as pd
@@ -12,11 +13,17 @@ from gslbench.benchmark.report import paper_figures as paper
 from gslbench.benchmark.report.data import ReportData, effective_params
 
 MINUS = "\N{MINUS SIGN}"
+_UNESCAPED_PIPE = re.compile(r"(?<!\\)\|")
 
 
 def markdown(frame: pd.DataFrame) -> str:
-    """A frame as a GitHub-flavoured markdown table (text cells, left-aligned, no index)."""
-    return frame.astype(str).to_markdown(index=False, disable_numparse=True)
+    """A frame as a GitHub-flavoured markdown table (text cells, left-aligned, no index).
+
+    A ``|`` in a cell (e.g. in a user's variant label) is escaped, so it cannot split the row.
+    """
+    cells = frame.astype(str).map(lambda text: _UNESCAPED_PIPE.sub(r"\\|", text))
+    cells.columns = [_UNESCAPED_PIPE.sub(r"\\|", str(c)) for c in cells.columns]
+    return cells.to_markdown(index=False, disable_numparse=True)
 
 
 def cell_text(text: Any) -> str:

@@ -182,13 +182,13 @@ def parse_room(text: str, source: str) -> Room:
     description = data.get("description", "")
     if not isinstance(description, str):
         raise InputError(f"{source}: description: must be a string")
-    boundary = _polygon(data["boundary"], source, "boundary")
     raw_obstacles = data.get("obstacles", [])
     if not isinstance(raw_obstacles, list):
         raise InputError(f"{source}: obstacles: must be a list of polygons")
     # the validation below compares every edge with every other: bound the vertices first
     n_vertices = sum(len(p) if isinstance(p, list) else 0 for p in [data["boundary"], *raw_obstacles])
     bounded(n_vertices, f"{source}: vertices (boundary and obstacles together)", "room.vertices")
+    boundary = _polygon(data["boundary"], source, "boundary")
     obstacles = [_polygon(o, source, f"obstacles[{i}]") for i, o in enumerate(raw_obstacles)]
     _check_size(boundary, source)
     for i, obstacle in enumerate(obstacles):

@@ -25,6 +25,8 @@ from gslbench.methods.torch_threads import one_torch_thread
 
 OPTIMIZERS = ("delta_bar_delta", "rprop", "adam")
 LOSSES = ("squared", "cross_entropy")
+#: most features per region (the paper uses 1-4, §5.2): a bound on memory, 256 x 625 FEM units on 29 x 29
+MAX_FEATURES = 256
 
 
 class RFNNClassifier(ImageMethod):
@@ -186,8 +188,8 @@ class RFNNClassifier(ImageMethod):
         regions = [_region(r, i, image_shape, patch) for i, r in enumerate(raw)]
         features = [self.features] * len(regions) if is_int(self.features) else self.features
         if (not isinstance(features, (tuple, list)) or len(features) != len(regions)
-                or not all(is_int(n) and n >= 1 for n in features)):
-            raise InputError(f"features = {self.features!r}: must be an integer >= 1 "
+                or not all(is_int(n) and 1 <= n <= MAX_FEATURES for n in features)):
+            raise InputError(f"features = {self.features!r}: must be an integer in [1, {MAX_FEATURES}] "
                              f"or one per region ({len(regions)})")
         if self.activation not in ACTIVATIONS:
             raise InputError(f"activation = {self.activation!r}: choose one of {', '.join(ACTIVATIONS)}")
