@@ -6,6 +6,7 @@ Results stream back as tasks finish (``return_as="generator_unordered"``); the p
 
 from __future__ import annotations
 
+import re
 from contextlib import contextmanager
 from typing import Any, Callable, Iterator, Sequence
 
@@ -13,6 +14,13 @@ from joblib import Parallel, delayed, parallel_config
 from joblib.externals.loky import get_reusable_executor
 
 from gslbench.datasets.errors import InputError
+
+from gslbench.benchmark.harness.signals import quiet_worker
+
+
+#: the network schemes of a Dask scheduler address
+SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+SCHEDULER_ADDRESS = re.compile(rf"(({'|'.join(SCHEMES)})://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+):[0-9]{{1,5}}")
 
 
 def backend_name(backend: str, jobs: int) -> str:
@@ -33,6 +41,9 @@ def dask_client(scheduler: str) -> Iterator[Any]:
     """
     from distributed import Client
 
+    if not SCHEDULER_ADDRESS.fullmatch(scheduler):  # checked here: a Client that fails to parse it can deadlock on close
+        raise InputError(f"--scheduler {scheduler}: not a Dask scheduler address; give [SCHEME://]HOST:PORT, "
+                         f"e.g. tcp://10.0.0.5:8786 (schemes: {', '.join(SCHEMES)})")
     try:
         client = Client(scheduler, set_as_default=True)
     except (OSError, TimeoutError, ValueError, TypeError) as exc:  # unreachable, or not an address
@@ -65,7 +76,8 @@ def execute(fn: Callable[..., Any], tasks: Sequence[tuple], *, backend: str, job
         return
     n_jobs = -1 if name == "dask" else jobs
     try:
-        with parallel_config(backend=name, n_jobs=n_jobs):
+        local = {"initializer": quiet_worker} if name == "loky" else {}  # workers leave Ctrl-C to the parent
+        with parallel_config(backend=name, n_jobs=n_jobs, **local):
             yield from Parallel(return_as="generator_unordered", batch_size=1)(delayed(fn)(*task) for task in tasks)
     except BaseException:  # stopped (Ctrl-C, SIGTERM) or failed: no worker may outlive the run
         if name == "loky":

@@ -136,7 +136,8 @@ def generate_datasets(specs: Sequence[DatasetSpec], cache_dir: Path, jobs: int) 
         for spec in specs:
             yield ensure_dataset(spec, str(cache_dir))
         return
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(specs)), mp_context=multiprocessing.get_context("spawn"))
+    pool = ProcessPoolExecutor(max_workers=min(jobs, len(specs)), mp_context=multiprocessing.get_context("spawn"),
+                               initializer=quiet_worker)
     try:
         futures = [pool.submit(ensure_dataset, spec, str(cache_dir)) for spec in specs]
         for future in as_completed(futures):
