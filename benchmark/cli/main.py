@@ -116,7 +116,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"gslbench {args.command}: interrupted", file=sys.stderr)
         return 130
     except SystemError as exc:  # Ctrl-C inside a compiled kernel surfaces as SystemError
-        if not isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
+        from gslbench.benchmark.harness.signals import interrupt_of
+
+        if interrupt_of(exc) is None:
             raise
         print(f"gslbench {args.command}: interrupted", file=sys.stderr)
         return 130

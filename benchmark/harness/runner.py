@@ -145,7 +145,7 @@ def generate_datasets(specs: Sequence[DatasetSpec], cache_dir: Path, jobs: int) 
     except BaseException:  # stopped (Ctrl-C, SIGTERM) or failed: no worker may outlive the run
         for process in list((getattr(pool, "_processes", None) or {}).values()):
             process.kill()
-        pool.shutdown(wait=False, cancel_futures=True)
+        pool.shutdown(wait=True, cancel_futures=True)  # quick: the workers are dead
         raise
     pool.shutdown(wait=True)
 

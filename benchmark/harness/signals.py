@@ -37,6 +37,15 @@ class Stopped(KeyboardInterrupt):
         self.signum = signum
 
 
+def interrupt_of(exc: BaseException) -> KeyboardInterrupt | None:
+    """The interrupt behind ``exc``: itself, or the one numba's kernels wrapped in ``SystemError``\ s
+    (a signal handler that raises while compiled code runs surfaces as a chain of them)."""
+    seen: BaseException | None = exc
+    while isinstance(seen, SystemError):
+        seen = seen.__cause__ or seen.__context__
+    return seen if isinstance(seen, KeyboardInterrupt) else None
+
+
 def _raise(signum: int, frame: Any) -> None:
     raise Stopped(signum)
 
