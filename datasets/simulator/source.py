@@ -1,0 +1,275 @@
+"""The ``rooms`` data source: the paper's simulated sonar rooms (the default source).
+
+Its ``[dataset]`` keys are the :class:`~gslbench.datasets.simulator.spec.DatasetSpec` fields
+(rooms folder, sets per room, corruption, sonar, exploration, initial heading error, test
+furniture changes) and ``unknown_rooms = ["storage"]`` (§5.3, "the effects of other unknown
+objects ... have not yet been tested"): those rooms' training sets are withheld, their test
+sets stay, labelled -1 (unknown), and the trained model knows the other rooms only.
+It supports every robustness axis of :data:`gslbench.datasets.axes.AXES`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import OrderedDict
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, ClassVar, Mapping, Sequence
+
+import numpy as np
+
+from gslbench.datasets.axes import AXES, CORRUPTION_AXES
+from gslbench.datasets.characters import SPACE_HEIGHT_M, SPACE_WIDTH_M
+from gslbench.datasets.dataset import Dataset
+from gslbench.datasets.errors import InputError
+from gslbench.datasets.source import UNKNOWN, DataSource, Gallery, Split
+from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
+
+#: the robustness axes that set a DatasetSpec field of the test sets (the others: test_corruption)
+SPEC_FIELDS = {"start_heading_error_deg": "start_heading_error_deg", "furniture_shift_m": "test_furniture_shift_m",
+               "furniture_remove": "test_furniture_remove"}
+
+_memo: OrderedDict[str, Dataset] = OrderedDict()
+
+
+@dataclass(frozen=True)
+class RoomsSource(DataSource):
+    """Simulated rooms (module docstring).
+
+    Attributes
+    ----------
+    spec : DatasetSpec
+        The generator's spec (rooms folder resolved, seed included).
+    unknown_rooms : tuple of str
+        Rooms whose training sets are withheld.
+    """
+
+    name: ClassVar[str] = "rooms"
+    keys: ClassVar[tuple[str, ...]] = (*(f.name for f in fields(DatasetSpec) if f.name != "seed"), "unknown_rooms")
+    axes: ClassVar[tuple[str, ...]] = tuple(AXES)
+    columns: ClassVar[dict[str, str]] = {"train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL"}
+    gallery_title: ClassVar[str | None] = "Room characters"
+    class_noun: ClassVar[str] = "room"
+
+    spec: DatasetSpec = field(default_factory=DatasetSpec)
+    unknown_rooms: tuple[str, ...] = ()
+
+    # ------------------------------------------------------------------ config
+    @classmethod
+    def from_table(cls, table: Mapping[str, Any], config_dir: Path, where: str) -> "RoomsSource":
+        """The spec (rooms folder relative to ``config_dir``, which must exist) and unknown rooms."""
+        spec = DatasetSpec.from_mapping({k: v for k, v in table.items() if k != "unknown_rooms"}, where=where)
+        spec = resolve_rooms(spec, config_dir, where)
+        return cls(spec=spec, unknown_rooms=_unknown_rooms(table.get("unknown_rooms", []), spec, where))
+
+    @property
+    def seed(self) -> int:
+        """The dataset seed."""
+        return self.spec.seed
+
+    def with_seed(self, seed: int) -> "RoomsSource":
+        """The same rooms protocol at another seed."""
+        return dataclasses.replace(self, spec=self.spec.replace(seed=seed))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The spec's fields (seed left out), and ``unknown_rooms`` when set."""
+        d = {k: v for k, v in self.spec.to_dict().items() if k != "seed"}
+        return d | ({"unknown_rooms": list(self.unknown_rooms)} if self.unknown_rooms else {})
+
+    # ------------------------------------------------------------------ identity
+    def cell_payload(self) -> dict[str, Any]:
+        """The spec, the unknown rooms when set, and the room files' digest (``spec.key()``).
+
+        Exactly what cell keys hashed before data sources were plugins, so that every existing
+        config keeps its cell keys, derived seeds and results.
+        """
+        dataset = self.spec.to_dict() | ({"unknown_rooms": list(self.unknown_rooms)} if self.unknown_rooms else {})
+        return {"dataset": dataset, "rooms": self.spec.key()}
+
+    def data_key(self) -> str:
+        """``spec.key()``: the spec and the room files' contents."""
+        return self.spec.key()
+
+    # ------------------------------------------------------------------ data
+    def split(self, part: str, cache_dir: Path | None = None, keep: int = 1) -> Split:
+        """The ``part`` sets, without the unknown rooms' training sets."""
+        return room_split(load_dataset(self.spec, cache_dir, keep), part, self.unknown_rooms)
+
+    def needs_generating(self, cache_dir: Path) -> bool:
+        """Whether ``cache_dir`` lacks this spec's npz."""
+        return not cache_path(self.spec, cache_dir).exists()
+
+    def generate_into(self, cache_dir: Path) -> None:
+        """Generate the spec's dataset into ``cache_dir`` (unless it is there)."""
+        from gslbench.datasets.simulator.generate import load_or_generate
+
+        load_or_generate(self.spec, cache_dir=Path(cache_dir))
+
+    def at_condition(self, changes: Mapping[str, float]) -> "RoomsSource":
+        """Test sets only, same seed and rooms, with the axes changed (corruption or spec fields).
+
+        A test set is a pure function of (seed, room, set index) and the spec (paired draws,
+        :mod:`gslbench.datasets.simulator.generate`), so only the changed field differs from the
+        own test sets; the training sets are not generated.
+        """
+        corruption = dataclasses.replace(self.spec.test_corruption,
+                                         **{a: v for a, v in changes.items() if a in CORRUPTION_AXES})
+        others = {SPEC_FIELDS[a]: v for a, v in changes.items() if a not in CORRUPTION_AXES}
+        test_only = self.spec.replace(train_per_room=0, test_corruption=corruption, **others)
+        if test_only == self.spec.replace(train_per_room=0):
+            return self
+        return dataclasses.replace(self, spec=test_only)
+
+    def row_values(self) -> dict[str, Any]:
+        """Training and test corruption, initial heading error, furniture changes."""
+        train, test, spec = self.spec.train_corruption, self.spec.test_corruption, self.spec
+        return {
+            "train_sonar": train.sonar, "train_rotation_deg": train.rotation_deg, "train_translation": train.translation,
+            "test_sonar": test.sonar, "test_rotation_deg": test.rotation_deg, "test_translation": test.translation,
+            "start_heading_error_deg": spec.start_heading_error_deg,
+            "test_furniture_shift_m": spec.test_furniture_shift_m, "test_furniture_remove": spec.test_furniture_remove,
+        }
+
+    @property
+    def withheld(self) -> tuple[str, ...]:
+        """The unknown rooms."""
+        return self.unknown_rooms
+
+    # ------------------------------------------------------------------ report and CLI
+    @classmethod
+    def describe_setting(cls, table: Mapping[str, Any], values: Mapping[str, list[Any]], sizes: str) -> str:
+        """"trained at C_s = .., tested at .. (sizes per seed)", and a note on withheld rooms."""
+        setting = []
+        for split in ("train", "test"):
+            s, r, c = (_vals(values.get(f"{split}_{a}", [])) for a in ("sonar", "rotation_deg", "translation"))
+            setting.append(f"C_s = {s}, C_r = {r}°, C_t = {c}")
+        text = f"The main result (condition `test`): trained at {setting[0]}, tested at {setting[1]} ({sizes} per seed)."
+        if values.get("unknown_rooms"):
+            text += (" Rooms withheld from training (see [Open study: unknown room](#open-study-unknown-room)) are "
+                     "left out of the accuracy: it is over the test sets of trained rooms.")
+        return text
+
+    def gallery(self) -> Gallery:
+        """One character per room without corruption, at the training and at the test corruption
+        (paper figures 1 and 4), one set per room and split."""
+        from gslbench.datasets.simulator.generate import generate
+
+        spec = self.spec.replace(train_per_room=1, test_per_room=1)
+        clean = generate(spec.replace(train_corruption=Corruption(), test_corruption=Corruption()))
+        noisy = generate(spec)
+        rooms = [str(r) for r in noisy.rooms]
+        rows = [("no corruption\n" + _corruption_label(Corruption()), _per_room(clean, "train", len(rooms))),
+                ("train\n" + _corruption_label(spec.train_corruption), _per_room(noisy, "train", len(rooms))),
+                ("test\n" + _corruption_label(spec.test_corruption), _per_room(noisy, "test", len(rooms)))]
+        caption = (f"Each room's 29 x 29 room character (16 m x 12.7 m, south at the bottom; paper figures 1 and 4): "
+                   f"one data set per room generated from the run's [dataset] table with seed {spec.seed}, without "
+                   "corruption, at the training corruption and at the test corruption.")
+        # row 0 of a character is the south edge (§4.3): drawn at the bottom, spanning the problem space
+        return Gallery(caption=caption, classes=rooms, rows=rows, origin="lower",
+                       extent=(0.0, SPACE_WIDTH_M, 0.0, SPACE_HEIGHT_M))
+
+    def dataset(self) -> Dataset:
+        """Generate the spec's data sets (train and test)."""
+        from gslbench.datasets.simulator.generate import generate
+
+        return generate(self.spec)
+
+
+# ---------------------------------------------------------------------- helpers
+def resolve_rooms(spec: DatasetSpec, config_dir: Path, where: str) -> DatasetSpec:
+    """A rooms folder is relative to the config file's folder; it must exist."""
+    if spec.rooms == "builtin":
+        return spec
+    folder = Path(spec.rooms).expanduser()
+    if not folder.is_absolute():
+        folder = (config_dir / folder).resolve()
+    if not folder.is_dir():
+        raise InputError(
+            f"{where}.rooms = {spec.rooms!r}: no such folder ({folder}); "
+            'give "builtin" or a folder of room JSON files (relative to the config file)'
+        )
+    return spec.replace(rooms=str(folder))
+
+
+def _unknown_rooms(value: Any, spec: DatasetSpec, where: str) -> tuple[str, ...]:
+    from gslbench.datasets.rooms import load_rooms
+
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise InputError(f'{where}.unknown_rooms = {value!r}: must be a list of room names, e.g. ["storage"]')
+    if not value:
+        return ()
+    if len(set(value)) != len(value):
+        raise InputError(f"{where}.unknown_rooms = {value!r}: repeats a room; list each room once")
+    names = [room.name for room in load_rooms(spec.rooms)]
+    for name in value:
+        if name not in names:
+            raise InputError(f"{where}.unknown_rooms: {name!r} is not a room of the set; choose from {', '.join(names)}")
+    if len(names) - len(value) < 2:
+        raise InputError(f"{where}.unknown_rooms = {value!r}: leaves {len(names) - len(value)} known room(s); "
+                         "a classifier needs at least 2, so withhold fewer rooms")
+    return tuple(value)
+
+
+def cache_path(spec: DatasetSpec, cache_dir: Path) -> Path:
+    """Where :func:`gslbench.datasets.simulator.generate.load_or_generate` caches ``spec``'s dataset."""
+    return Path(cache_dir) / f"{spec.key()}.npz"
+
+
+def load_dataset(spec: DatasetSpec, cache_dir: Path | None, keep: int = 1) -> Dataset:
+    """``spec``'s dataset from the cache, memoized per process (the ``keep`` most recent).
+
+    Only what a method may see is kept in memory (the true poses and points are dropped).
+    A worker that cannot see ``cache_dir`` (a Dask worker on another machine without a shared
+    file system) generates the dataset itself: generation is a pure function of the spec.
+    """
+    from gslbench.datasets.simulator.generate import load_or_generate
+
+    key = spec.key()
+    if key in _memo:
+        _memo.move_to_end(key)
+        return _memo[key]
+    folder = Path(cache_dir) if cache_dir is not None and Path(cache_dir).is_dir() else None
+    data = load_or_generate(spec, cache_dir=folder)
+    data = dataclasses.replace(data, points_true=None, poses_true=np.empty((0, 3)))
+    _memo[key] = data
+    while len(_memo) > keep:
+        _memo.popitem(last=False)
+    return data
+
+
+def room_split(data: Dataset, split: str, unknown_rooms: Sequence[str] = ()) -> Split:
+    """The ``split`` sets of a rooms dataset, without the unknown rooms' training sets.
+
+    Raises
+    ------
+    ValueError
+        If an unknown room is not a room of ``data``.
+    """
+    names = [str(r) for r in data.rooms]
+    missing = sorted(set(unknown_rooms) - set(names))
+    if missing:
+        raise ValueError(f"unknown_rooms {missing} are not rooms of the dataset ({', '.join(names)})")
+    known = [i for i, name in enumerate(names) if name not in unknown_rooms]
+    relabel = np.full(len(names), UNKNOWN, dtype=np.int64)
+    relabel[known] = np.arange(len(known))
+    index = data.indices(split)
+    labels = relabel[data.labels[index]]
+    if split == "train":  # the withheld rooms are never trained on
+        index, labels = index[labels != UNKNOWN], labels[labels != UNKNOWN]
+    return Split(labels=labels, classes=tuple(names[i] for i in known), runs=[data.run(int(i)) for i in index])
+
+
+def _vals(values: Sequence[float]) -> str:
+    """Distinct values as ``a / b`` ("n/a" when none)."""
+    distinct = sorted({float(v) for v in values})
+    return " / ".join(f"{v:g}" for v in distinct) if distinct else "n/a"
+
+
+def _corruption_label(c: Corruption) -> str:
+    return f"C_s = {c.sonar:g}\nC_r = {c.rotation_deg:g}°\nC_t = {c.translation:g}"
+
+
+def _per_room(dataset: Dataset, split: str, n_rooms: int) -> np.ndarray:
+    """The first image of each room in ``split``, shape (n_rooms, 29, 29)."""
+    pick = [np.flatnonzero((dataset.labels == k) & (dataset.split == split))[0] for k in range(n_rooms)]
+    return dataset.images[pick]
