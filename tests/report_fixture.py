@@ -125,7 +125,8 @@ def fixture_config() -> dict:
                {"name": "cnn", "params": {}}]
     return {"dataset": {"rooms": "builtin", "train_per_room": 16, "test_per_room": 18,
                         "train_corruption": TRAIN, "test_corruption": TEST, "seeds": SEEDS},
-            "method": methods, "robustness": {k: v for k, v in SWEEP.items()}, "execution": {"jobs": 2}}
+            "method": methods, "robustness": {k: v for k, v in SWEEP.items()}, "execution": {"jobs": 2},
+            "report": {"paper": True}}
 
 
 def build_fixture(directory: Path, problems: bool = False, config: dict | None = None) -> Path:

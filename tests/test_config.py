@@ -38,13 +38,15 @@ def test_good_config_parses(tmp_path):
     cfg = load_config(write(tmp_path, GOOD))
     assert cfg.title == "t"
     assert cfg.seeds == (3, 1)
-    assert [s.seed for s in cfg.specs()] == [3, 1]
-    assert cfg.dataset.train_per_room == 2 and cfg.dataset.test_per_room == 1
+    assert [s.seed for s in cfg.sources()] == [3, 1]
+    assert cfg.source.name == "rooms"  # the default source
+    assert cfg.source.spec.train_per_room == 2 and cfg.source.spec.test_per_room == 1
     (entry,) = cfg.methods
     assert entry.name == "nearest-centroid"
     assert entry.params == {"metric": ("euclidean", "manhattan"), "shrink": (0.1,)}
-    assert cfg.robustness.sonar == (0.0, 0.2) and cfg.robustness.rotation_deg == (36.0,)
-    assert cfg.robustness.translation == ()
+    assert cfg.robustness.swept() == [("sonar", (0.0, 0.2)), ("rotation_deg", (36.0,))]
+    assert cfg.robustness.to_dict() == {"sonar": [0.0, 0.2], "rotation_deg": [36.0], "translation": []}
+    assert cfg.report.paper is False
     assert cfg.execution.jobs == 2 and cfg.execution.backend == "loky"
 
 
@@ -69,12 +71,20 @@ def test_key_ignores_execution_and_title_but_not_results(tmp_path):
 def test_rooms_folder_resolves_relative_to_the_config(tmp_path):
     (tmp_path / "myrooms").mkdir()
     cfg = load_config(write(tmp_path, GOOD.replace("[dataset]", '[dataset]\nrooms = "myrooms"')))
-    assert cfg.dataset.rooms == str((tmp_path / "myrooms").resolve())
+    assert cfg.source.spec.rooms == str((tmp_path / "myrooms").resolve())
 
 
 BAD = {
     "unknown top-level key": ("[datasett]\n" + GOOD.split("[dataset]")[1], "unknown top-level key 'datasett'; allowed keys: title"),
-    "unknown dataset key": (GOOD.replace("train_per_room", "train_per_rom"), "unknown key 'train_per_rom'; allowed keys:"),
+    "unknown dataset key": (GOOD.replace("train_per_room", "train_per_rom"),
+                            "[dataset].train_per_rom: not a key of source = \"rooms\"; allowed keys:"),
+    "unknown source": (GOOD.replace("[dataset]", '[dataset]\nsource = "faces"'),
+                       "[dataset].source: unknown data source 'faces'; registered sources: digits, rooms"),
+    "kind is renamed": (GOOD.replace("[dataset]", '[dataset]\nkind = "digits"'),
+                        '[dataset].kind: renamed; write source = "digits" instead'),
+    "bad seed": (GOOD.replace("seeds = [3, 1]", "seed = -1"), "[dataset].seed = -1: must be an integer >= 0"),
+    "unknown report key": (GOOD + "[report]\npapers = true\n", "unknown [report] key 'papers'; allowed keys: paper"),
+    "report value not a bool": (GOOD + "[report]\npaper = 1\n", "[report].paper = 1: must be true or false"),
     "unknown method key": (GOOD.replace('name = "nearest-centroid"', 'name = "nearest-centroid"\nlabl = "x"'),
                            "[[method]] #1: unknown [[method]] key 'labl'; allowed keys: name, params, label"),
     "unknown method": (GOOD.replace('"nearest-centroid"', '"nearest-centroids"'),

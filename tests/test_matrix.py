@@ -62,7 +62,7 @@ def test_lists_expand_by_cartesian_product(tmp_path):
         'nearest-centroid metric="manhattan" shrink=0.0', 'nearest-centroid metric="manhattan" shrink=0.5',
     }
     assert [c.seed for c in cells] == [0] * 5 + [1] * 5
-    assert all(c.spec.seed == c.seed for c in cells)
+    assert all(c.source.spec.seed == c.seed for c in cells)
     assert len({c.key for c in cells}) == len(cells)
     assert all(len(c.key) == 16 and int(c.key, 16) >= 0 for c in cells)
 
@@ -99,12 +99,12 @@ def test_random_state_derives_from_the_key():
             self.depth = depth
 
     from gslbench.benchmark.harness.matrix import Cell
-    from gslbench.datasets.simulator.spec import DatasetSpec
+    from gslbench.datasets.simulator.source import RoomsSource
 
-    cell = Cell(spec=DatasetSpec(), method="x", params={"depth": 2}, variant="x", key="00ff00ff00ff00ff")
+    cell = Cell(source=RoomsSource(), method="x", params={"depth": 2}, variant="x", key="00ff00ff00ff00ff")
     assert cell.estimator_params(Seeded) == {"depth": 2, "random_state": derived_seed("00ff00ff00ff00ff")}
     assert derived_seed("00ff00ff00ff00ff") != derived_seed("00ff00ff00ff00fe")
-    fixed = Cell(spec=DatasetSpec(), method="x", params={"random_state": 7}, variant="x", key="00ff00ff00ff00ff")
+    fixed = Cell(source=RoomsSource(), method="x", params={"random_state": 7}, variant="x", key="00ff00ff00ff00ff")
     assert fixed.estimator_params(Seeded) == {"random_state": 7}
     from gslbench_plugin_example import NearestCentroid  # takes no random_state: none is added
 

@@ -215,32 +215,33 @@ def test_report_of_a_run_where_every_cell_failed(tmp_path: Path) -> None:
 
 
 def test_gallery_degrades_to_a_note_for_a_missing_rooms_folder(tmp_path: Path) -> None:
-    pytest.importorskip("gslbench.datasets.simulator.generate")
     from gslbench.benchmark.report.context import ReportContext
     from gslbench.benchmark.report.data import load_report_data
-    from gslbench.benchmark.report.gallery import room_characters
+    from gslbench.benchmark.report.gallery import samples
 
     config = fixture_config()
     config["dataset"]["rooms"] = str(tmp_path / "no-such-rooms")
     out = tmp_path / "results"
     build_fixture(out, config=config)
     ctx = ReportContext(data=load_report_data(out), figures_dir=out / "figures", figures_link="figures")
-    lines = room_characters(ctx).splitlines()
+    lines = samples(ctx).splitlines()
     assert lines[0] == "## Room characters" and lines[1] == "" and len(lines) == 3
     assert lines[2].startswith("Not drawn: the run's data sets cannot be regenerated") and "no-such-rooms" in lines[2]
     assert not (out / "figures").exists()
 
 
 def test_gallery_draws_every_room(clean_report: tuple[Path, str]) -> None:
-    generate = pytest.importorskip("gslbench.datasets.simulator.generate").generate
-    from gslbench.benchmark.report.gallery import characters
+    from gslbench.benchmark.report.data import load_report_data
+    from gslbench.datasets.simulator.generate import generate
     from gslbench.datasets.simulator.spec import DatasetSpec
 
     out, text = clean_report
     assert "(figures/room_characters.png)" in section(text, "Room characters")
-    table = fixture_config()["dataset"]
-    rooms, rows, seed = characters(table)
-    assert seed == table["seeds"][0]
+    table = {k: v for k, v in fixture_config()["dataset"].items() if k != "seeds"}
+    source = load_report_data(out).source_at_first_seed()
+    gallery, seed = source.gallery(), source.seed
+    rooms, rows = gallery.classes, gallery.rows
+    assert seed == fixture_config()["dataset"]["seeds"][0]
     assert [label.split("\n")[0] for label, _ in rows] == ["no corruption", "train", "test"]
     data = generate(DatasetSpec.from_mapping(table).replace(seed=seed, train_per_room=1, test_per_room=1))
     assert rooms == list(data.rooms) and len(rooms) == 10

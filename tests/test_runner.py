@@ -10,14 +10,18 @@ import pytest
 import gslbench.benchmark.harness.runner as runner
 from gslbench.benchmark.harness.config import Robustness
 from gslbench.benchmark.harness.matrix import Cell, canonical_json, cell_key
-from gslbench.benchmark.harness.runner import conditions, needed_specs, run_cell
+from gslbench.benchmark.harness.runner import conditions, needed_sources, run_cell
 from gslbench.benchmark.harness.schema import RESULT_COLUMNS
+import gslbench.datasets.simulator.generate as generate
+import gslbench.datasets.simulator.source as rooms_source
 from gslbench.datasets.dataset import Dataset
+from gslbench.datasets.simulator.source import RoomsSource
 from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
 from gslbench_plugin_example import NearestCentroid, RaisesInFit
 from gslbench.methods.base import ImageMethod
 
 SPEC = DatasetSpec(train_per_room=4, test_per_room=3, seed=0)
+SOURCE = RoomsSource(spec=SPEC)
 
 
 def synthetic(spec: DatasetSpec) -> Dataset:
@@ -51,16 +55,17 @@ def fake_data(monkeypatch):
     """Serve synthetic datasets instead of generated ones; count the loads."""
     loads = []
 
-    def load(spec, cache_dir, keep=1):
+    def load(spec, cache_dir=None):
         loads.append(spec)
         return synthetic(spec)
 
-    monkeypatch.setattr(runner, "load_dataset", load)
+    monkeypatch.setattr(generate, "load_or_generate", load)
+    monkeypatch.setattr(rooms_source, "_memo", type(rooms_source._memo)())  # an empty per-process memo
     return loads
 
 
-def make_cell(method: str, params: dict, spec: DatasetSpec = SPEC) -> Cell:
-    return Cell(spec=spec, method=method, params=params, variant=method, key=cell_key(spec, method, params))
+def make_cell(method: str, params: dict, source: RoomsSource = SOURCE) -> Cell:
+    return Cell(source=source, method=method, params=params, variant=method, key=cell_key(source, method, params))
 
 
 def use_methods(monkeypatch, **classes):
@@ -68,29 +73,29 @@ def use_methods(monkeypatch, **classes):
 
 
 def test_conditions_vary_one_axis_from_the_test_corruption():
-    rob = Robustness(sonar=(0.0, 0.3), rotation_deg=(36.0,), translation=())
-    conds = conditions(SPEC, rob)
+    rob = Robustness({"sonar": (0.0, 0.3), "rotation_deg": (36.0,), "translation": ()})
+    conds = conditions(SOURCE, rob)
     assert [c.name for c in conds] == [
         "test", "robustness:sonar=0", "robustness:sonar=0.3", "robustness:rotation_deg=36", "robustness:none=0"
     ]
-    assert conds[0].spec == SPEC
+    assert conds[0].source.spec == SPEC
     base = SPEC.test_corruption
-    assert [c.spec.test_corruption for c in conds[1:]] == [
+    assert [c.source.spec.test_corruption for c in conds[1:]] == [
         Corruption(0.0, base.rotation_deg, base.translation), Corruption(0.3, base.rotation_deg, base.translation),
         Corruption(base.sonar, 36.0, base.translation), Corruption(0.0, 0.0, 0.0),
     ]
     for c in conds[1:]:  # fresh test sets only, same seed, rooms and training corruption
-        assert c.spec.train_per_room == 0 and c.spec.seed == SPEC.seed and c.spec.test_per_room == SPEC.test_per_room
-        assert c.spec.train_corruption == SPEC.train_corruption
-    assert [c.name for c in conditions(SPEC, None)] == ["test"]
+        assert c.source.spec.train_per_room == 0 and c.source.spec.seed == SPEC.seed and c.source.spec.test_per_room == SPEC.test_per_room
+        assert c.source.spec.train_corruption == SPEC.train_corruption
+    assert [c.name for c in conditions(SOURCE, None)] == ["test"]
     cells = [make_cell("nearest-centroid", {}), make_cell("raises-in-fit", {})]
-    assert len(needed_specs(cells, rob)) == 5  # shared across cells
+    assert len(needed_sources(cells, rob)) == 5  # shared across cells
 
 
 def test_a_cell_gives_one_timed_row_per_condition(fake_data, monkeypatch):
     use_methods(monkeypatch, **{"nearest-centroid": NearestCentroid})
     cell = make_cell("nearest-centroid", {"metric": "manhattan"})
-    conds = conditions(SPEC, Robustness(sonar=(0.3,)))
+    conds = conditions(SOURCE, Robustness({"sonar": (0.3,)}))
     key, rows = run_cell(cell, conds, None)
     assert key == cell.key
     assert [r["condition"] for r in rows] == ["test", "robustness:sonar=0.3", "robustness:none=0"]
@@ -100,8 +105,8 @@ def test_a_cell_gives_one_timed_row_per_condition(fake_data, monkeypatch):
         assert r["accuracy"] >= 0.85  # chance is 1/3
         assert (r["n_train"], r["n_test"]) == (12, 9)
         assert r["params"] == canonical_json({"metric": "manhattan"}) and r["seed"] == 0
-        assert r["dataset_key"] == cond.spec.key()
-        assert r["test_sonar"] == cond.spec.test_corruption.sonar and r["train_sonar"] == SPEC.train_corruption.sonar
+        assert r["dataset_key"] == cond.source.spec.key()
+        assert r["test_sonar"] == cond.source.spec.test_corruption.sonar and r["train_sonar"] == SPEC.train_corruption.sonar
         assert r["connections"] == 0 and r["free_parameters"] == 3 * 29 * 29
         assert r["prepare_train_ms_per_set"] > 0 and r["prepare_ms_per_set"] > 0
         assert r["train_s"] > 0 and r["predict_s"] > 0
@@ -111,7 +116,7 @@ def test_a_cell_gives_one_timed_row_per_condition(fake_data, monkeypatch):
         assert r["accuracy"] == pytest.approx(np.mean(np.array(y_true) == np.array(y_pred)))
     assert rows[1]["train_s"] == rows[0]["train_s"]  # trained once
     # the cell's own data once (its test sets reused), each robustness dataset once
-    assert [s.key() for s in fake_data] == [c.spec.key() for c in conds]
+    assert [s.key() for s in fake_data] == [c.source.spec.key() for c in conds]
 
 
 class Spy(ImageMethod):
@@ -140,7 +145,7 @@ def test_phase_order_and_derived_random_state(fake_data, monkeypatch):
     use_methods(monkeypatch, spy=Spy)
     Spy.calls = []
     cell = make_cell("spy", {})
-    _, rows = run_cell(cell, conditions(SPEC, Robustness(rotation_deg=(0.0,))), None)
+    _, rows = run_cell(cell, conditions(SOURCE, Robustness({"rotation_deg": (0.0,)})), None)
     seed = cell.estimator_params(Spy)["random_state"]
     assert isinstance(seed, int) and seed == int(cell.key, 16) % 2**31
     assert Spy.calls == [
@@ -154,7 +159,7 @@ def test_phase_order_and_derived_random_state(fake_data, monkeypatch):
 def test_a_raising_method_gives_one_failed_row(fake_data, monkeypatch):
     use_methods(monkeypatch, **{"raises-in-fit": RaisesInFit})
     cell = make_cell("raises-in-fit", {"message": "no\nluck"})
-    _, rows = run_cell(cell, conditions(SPEC, Robustness(sonar=(0.1,))), None)
+    _, rows = run_cell(cell, conditions(SOURCE, Robustness({"sonar": (0.1,)})), None)
     (row,) = rows
     assert row["status"] == "failed" and row["condition"] == "test" and row["accuracy"] is None
     assert row["error"].startswith("fit: RuntimeError: no luck (at gslbench_plugin_example.py:")
@@ -168,16 +173,16 @@ class WrongLength(NearestCentroid):
 
 def test_predictions_of_the_wrong_length_fail_the_cell(fake_data, monkeypatch):
     use_methods(monkeypatch, short=WrongLength)
-    _, (row,) = run_cell(make_cell("short", {}), conditions(SPEC, None), None)
+    _, (row,) = run_cell(make_cell("short", {}), conditions(SOURCE, None), None)
     assert row["status"] == "failed" and row["error"].startswith("predict(test): ValueError: predict returned (8,) labels for 9")
 
 
 def test_a_robustness_level_equal_to_the_test_corruption_reuses_the_test_sets(fake_data, monkeypatch):
     use_methods(monkeypatch, **{"nearest-centroid": NearestCentroid})
     level = SPEC.test_corruption.rotation_deg
-    conds = conditions(SPEC, Robustness(rotation_deg=(level, 0.0)))
-    assert conds[1].name == f"robustness:rotation_deg={level:g}" and conds[1].spec == SPEC
-    assert conds[2].spec != SPEC
+    conds = conditions(SOURCE, Robustness({"rotation_deg": (level, 0.0)}))
+    assert conds[1].name == f"robustness:rotation_deg={level:g}" and conds[1].source.spec == SPEC
+    assert conds[2].source.spec != SPEC
     _, rows = run_cell(make_cell("nearest-centroid", {}), conds, None)
     same = {k: v for k, v in rows[1].items() if k != "condition"}
     assert same == {k: v for k, v in rows[0].items() if k != "condition"}  # tested once, reported for both

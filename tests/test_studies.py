@@ -14,16 +14,17 @@ import pytest
 
 from gslbench.benchmark.cli.main import main
 from gslbench.benchmark.harness.config import Robustness, load_config
-from gslbench.benchmark.harness.dataset_options import DatasetOptions
 from gslbench.datasets.digits.images import digit_images, digit_split
+from gslbench.datasets.digits.source import DigitsSource
 from gslbench.benchmark.harness.matrix import cell_key
 from gslbench.benchmark.report.data import load_report_data
 from gslbench.benchmark.report.data import summary as variant_summary
 from gslbench.benchmark.report import open_set as open_set
 from gslbench.benchmark.harness.runner import conditions, top_scores
-from gslbench.benchmark.harness.splits import UNKNOWN, room_split
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.simulator.source import RoomsSource, room_split
 from gslbench.datasets.simulator.spec import DatasetSpec
+from gslbench.datasets.source import UNKNOWN
 
 CONFIGS = Path(__file__).resolve().parents[1] / "benchmark" / "configs"
 
@@ -43,14 +44,14 @@ BAD = {
                                                    "l-shaped", "corridor-junction", "conference", "workshop"]) + "\n",
         "leaves 1 known room(s); a classifier needs at least 2"),
     "unknown rooms not a list": ('[dataset]\nunknown_rooms = "storage"\n', "must be a list of room names"),
-    "bad kind": ('[dataset]\nkind = "faces"\n', "[dataset].kind = 'faces': must be one of rooms, digits"),
-    "room key with digits": ('[dataset]\nkind = "digits"\ntrain_per_room = 3\n',
-                             '[dataset].train_per_room: does not apply to kind = "digits"'),
+    "bad source": ('[dataset]\nsource = "faces"\n', "[dataset].source: unknown data source 'faces'; registered sources:"),
+    "room key with digits": ('[dataset]\nsource = "digits"\ntrain_per_room = 3\n',
+                             '[dataset].train_per_room: not a key of source = "digits"; it applies to source = "rooms"'),
     "digits key with rooms": ("[dataset]\ndigits_binary = false\n",
-                              '[dataset].digits_binary: applies only to kind = "digits"'),
-    "digits fraction": ('[dataset]\nkind = "digits"\ndigits_test_fraction = 0.99\n', "must be a number in [0.1, 0.9]"),
-    "robustness with digits": ('[dataset]\nkind = "digits"\n[robustness]\nsonar = [0.1]\n',
-                               '[robustness] re-tests rooms at other test conditions; it does not apply to kind = "digits"'),
+                              '[dataset].digits_binary: not a key of source = "rooms"; it applies to source = "digits"'),
+    "digits fraction": ('[dataset]\nsource = "digits"\ndigits_test_fraction = 0.99\n', "must be a number in [0.1, 0.9]"),
+    "robustness with digits": ('[dataset]\nsource = "digits"\n[robustness]\nsonar = [0.1]\n',
+                               '[robustness]: source = "digits" has no test corruption to vary'),
     "heading out of range": ("[robustness]\nstart_heading_error_deg = [190]\n",
                              "[robustness].start_heading_error_deg = 190: must be a number in [0, 180]"),
     "removal out of range": ("[robustness]\nfurniture_remove = [1.5]\n",
@@ -69,27 +70,27 @@ def test_bad_study_options_are_one_line_input_errors(tmp_path, case, capsys):
     assert capsys.readouterr().err.count("\n") == 1
 
 
-def test_default_options_keep_every_key_and_study_options_change_them():
+def test_study_options_and_sources_change_the_keys():
     spec = DatasetSpec(seed=3)
     params = {"features": 3}
-    assert cell_key(spec, "rfnn", params) == cell_key(spec, "rfnn", params, DatasetOptions())
-    unknown = cell_key(spec, "rfnn", params, DatasetOptions(unknown_rooms=("storage",)))
-    digits = cell_key(spec, "rfnn", params, DatasetOptions(kind="digits"))
-    assert len({cell_key(spec, "rfnn", params), unknown, digits}) == 3
-    assert Robustness(sonar=(0.1,)).to_dict() == {"sonar": [0.1], "rotation_deg": [], "translation": []}
-    assert Robustness(furniture_remove=(1.0,)).to_dict()["furniture_remove"] == [1.0]
+    plain = cell_key(RoomsSource(spec=spec), "rfnn", params)
+    unknown = cell_key(RoomsSource(spec=spec, unknown_rooms=("storage",)), "rfnn", params)
+    digits = cell_key(DigitsSource(digit_seed=3), "rfnn", params)
+    assert len({plain, unknown, digits, cell_key(DigitsSource(digit_seed=4), "rfnn", params)}) == 4
+    assert Robustness({"sonar": (0.1,)}).to_dict() == {"sonar": [0.1], "rotation_deg": [], "translation": []}
+    assert Robustness({"furniture_remove": (1.0,)}).to_dict()["furniture_remove"] == [1.0]
 
 
 # ------------------------------------------------------------------------------ conditions and splits
 def test_spec_axes_change_only_that_field_of_fresh_test_sets():
     spec = DatasetSpec(train_per_room=4, test_per_room=3, seed=2)
-    rob = Robustness(start_heading_error_deg=(0.0, 180.0), furniture_shift_m=(0.5,), furniture_remove=(1.0,))
-    conds = conditions(spec, rob)
+    rob = Robustness({"start_heading_error_deg": (0.0, 180.0), "furniture_shift_m": (0.5,), "furniture_remove": (1.0,)})
+    conds = conditions(RoomsSource(spec=spec), rob)
     assert [c.name for c in conds] == [
         "test", "robustness:start_heading_error_deg=0", "robustness:start_heading_error_deg=180",
         "robustness:furniture_shift_m=0.5", "robustness:furniture_remove=1", "robustness:none=0"]
-    assert conds[1].spec == spec  # the dataset's own test sets
-    changed = {c.name: c.spec for c in conds[2:5]}
+    assert conds[1].source.spec == spec  # the dataset's own test sets
+    changed = {c.name: c.source.spec for c in conds[2:5]}
     assert changed["robustness:start_heading_error_deg=180"] == spec.replace(train_per_room=0, start_heading_error_deg=180.0)
     assert changed["robustness:furniture_shift_m=0.5"] == spec.replace(train_per_room=0, test_furniture_shift_m=0.5)
     assert changed["robustness:furniture_remove=1"] == spec.replace(train_per_room=0, test_furniture_remove=1.0)
@@ -178,8 +179,9 @@ ROOMS_REDUCTIONS = [
 ]
 
 
-def run_reduced(tmp_path: Path, name: str, reductions: list[tuple[str, str]]) -> tuple[list[dict], str, Path]:
-    text = (CONFIGS / f"{name}.toml").read_text()
+def run_reduced(tmp_path: Path, name: str, reductions: list[tuple[str, str]],
+                text: str | None = None) -> tuple[list[dict], str, Path]:
+    text = (CONFIGS / f"{name}.toml").read_text() if text is None else text
     for old, new in reductions:
         assert text.count(old) == 1, f"{name}.toml no longer holds {old!r}; update this test"
         text = text.replace(old, new)
@@ -289,14 +291,18 @@ def test_digits_config_reduced(tmp_path):
     (skipped,) = [r for r in rows if r["status"] == "skipped"]
     assert skipped["method"] == "kohonen" and "not an image method" in skipped["error"]
     for r in ok:
-        assert r["dataset_kind"] == "digits" and json.loads(r["rooms"]) == [str(d) for d in range(10)]
+        assert r["source"] == "digits" and json.loads(r["rooms"]) == [str(d) for d in range(10)]
         assert int(r["n_train"]) + int(r["n_test"]) == 1797 and abs(int(r["n_test"]) - 0.8 * 1797) <= 1
         assert float(r["prepare_ms_per_set"]) == 0.0 and r["test_sonar"] == ""
         assert float(r["accuracy"]) >= 0.6, (r["variant"], r["accuracy"])  # ten digits: chance is 0.1
     assert {r["dataset_key"] for r in ok} == {ok[0]["dataset_key"]}  # one split
-    section = report.split("## Open study: handwritten digits")[1].split("\n## ")[0]
-    assert "binarized at ≥ 8" in section and "**Finding:** Best RFNN" in section and "cnn" in section
-    for absent in ("## Paper vs measured", "## Figure 12 equivalent", "## Room characters"):
+    summary = report.split("## Summary")[1].split("\n## ")[0]
+    assert "scikit-learn's handwritten digits" in summary and "binarized at ≥ 8" in summary
+    section = report.split("## RFNN vs the OCR network (§5.2)")[1].split("\n## ")[0]  # [report] ocr_comparison
+    assert "**Finding:** Best RFNN" in section and "cnn" in section
+    for absent in ("## Paper vs measured", "## Figure 12 equivalent", "## Room characters", "## Robustness"):
         assert absent not in report
+    assert "## Digit samples" in report and "row = true digit" in report
     assert (out / "figures" / "digits_accuracy.png").stat().st_size > 0
     assert (out / "figures" / "digit_samples.png").stat().st_size > 0
+

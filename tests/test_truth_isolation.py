@@ -12,9 +12,10 @@ import numpy as np
 
 import gslbench.benchmark.harness.runner as runner
 from gslbench.benchmark.harness.matrix import Cell, cell_key
-from gslbench.benchmark.harness.runner import conditions, load_dataset, run_cell
+from gslbench.benchmark.harness.runner import conditions, run_cell
 from gslbench.datasets.dataset import Run
 from gslbench.datasets.simulator.generate import load_or_generate
+from gslbench.datasets.simulator.source import RoomsSource, load_dataset
 from gslbench.datasets.simulator.spec import DatasetSpec
 from gslbench.methods.base import CloudMethod
 
@@ -42,8 +43,9 @@ def test_the_runner_hands_methods_runs_only(tmp_path, monkeypatch):
     load_or_generate(SPEC, cache_dir=tmp_path)
     monkeypatch.setattr(runner, "load_method", lambda name: Inspector)
     Inspector.seen = []
-    cell = Cell(spec=SPEC, method="inspector", params={}, variant="inspector", key=cell_key(SPEC, "inspector", {}))
-    _, rows = run_cell(cell, conditions(SPEC, None), str(tmp_path))
+    source = RoomsSource(spec=SPEC)
+    cell = Cell(source=source, method="inspector", params={}, variant="inspector", key=cell_key(source, "inspector", {}))
+    _, rows = run_cell(cell, conditions(source, None), str(tmp_path))
     assert rows[0]["status"] == "ok", rows[0]["error"]
     assert len(Inspector.seen) == SPEC.train_per_room * 10 + SPEC.test_per_room * 10
     assert all(type(r) is Run for r in Inspector.seen)
@@ -53,6 +55,6 @@ def test_the_runner_hands_methods_runs_only(tmp_path, monkeypatch):
 def test_the_workers_dataset_holds_no_true_poses_or_points(tmp_path):
     full = load_or_generate(SPEC, cache_dir=tmp_path)
     assert full.poses_true.size > 0  # the cache file has them (for `gslbench show` and checks)
-    seen = load_dataset(SPEC, str(tmp_path))
+    seen = load_dataset(SPEC, tmp_path)
     assert seen.points_true is None and seen.poses_true.size == 0
     np.testing.assert_array_equal(seen.points, full.points)

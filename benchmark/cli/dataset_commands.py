@@ -12,34 +12,46 @@ from gslbench.benchmark.harness.config import parse_dataset_table
 from gslbench.datasets.characters import digitize, gross_shift
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
-from gslbench.datasets.simulator.generate import generate
+from gslbench.datasets.simulator.source import RoomsSource
 from gslbench.datasets.simulator.spec import DatasetSpec
+from gslbench.datasets.source import DataSource
 
 
-def read_dataset_spec(config: Path | None) -> DatasetSpec:
-    """The spec of a benchmark config's ``[dataset]`` table (the paper's protocol without one).
+def read_source(config: Path | None) -> DataSource:
+    """The data source of a benchmark config's ``[dataset]`` table (the paper's protocol without one).
 
-    All keys are optional; with ``seeds = [...]`` the first seed is generated.
+    All keys are optional; with ``seeds = [...]`` the first seed is used.
 
     Raises
     ------
     InputError
-        The file cannot be read or parsed, the table is invalid, or it describes the
-        handwritten-digits dataset (which is loaded, not generated).
+        The file cannot be read or parsed, or the table is invalid.
     """
     if config is None:
-        return DatasetSpec()
+        return RoomsSource()
     try:
         data = tomllib.loads(Path(config).read_text(encoding="utf-8"))
     except OSError as exc:
         raise InputError(f"{config}: cannot read the config ({exc.strerror or exc}); give an existing TOML file") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{config}: not valid TOML ({exc})") from None
-    spec, seeds, options = parse_dataset_table(data.get("dataset", {}), Path(config))
-    if options.kind == "digits":
-        raise InputError(f'{config}: [dataset].kind = "digits": the digits are loaded, not simulated; '
-                         "`gslbench generate` needs a rooms dataset")
-    return spec.replace(seed=seeds[0])
+    source, seeds = parse_dataset_table(data.get("dataset", {}), Path(config))
+    return source.with_seed(seeds[0])
+
+
+def read_dataset_spec(config: Path | None) -> DatasetSpec:
+    """The simulated-rooms spec of a config (``gslbench show`` draws one simulated room).
+
+    Raises
+    ------
+    InputError
+        As :func:`read_source`, or if the config's source is not the simulated rooms.
+    """
+    source = read_source(config)
+    if not isinstance(source, RoomsSource):
+        raise InputError(f'{config}: [dataset].source = "{source.name}": `gslbench show` draws a simulated room; '
+                         "give a config of the rooms source (or none)")
+    return source.spec
 
 
 def misplacement(dataset: Dataset, indices: np.ndarray) -> np.ndarray:
@@ -85,16 +97,17 @@ def summary_table(dataset: Dataset) -> str:
 
 def generate_command(config: Path | None, out: Path) -> int:
     """Generate the data sets of CONFIG's ``[dataset]`` table, write the npz, print a summary."""
-    spec = read_dataset_spec(config)
+    source = read_source(config)
     if out.suffix != ".npz":
         raise InputError(f"--out {out}: the dataset file must end in .npz")
-    dataset = generate(spec)
+    dataset = source.dataset()
     out.parent.mkdir(parents=True, exist_ok=True)
     dataset.save_npz(out)
-    print(f"rooms ({len(dataset.rooms)}, from {spec.rooms!r}): {', '.join(dataset.rooms)}")
+    origin = dataset.spec_dict().get("rooms", source.name)
+    print(f"rooms ({len(dataset.rooms)}, from {origin!r}): {', '.join(dataset.rooms)}")
     print(summary_table(dataset))
     print("miss: distance of a mapped point from where it truly is (uncorrupted mapping), after gross shifting")
-    print(f"wrote {out} ({dataset.n_sets} sets, spec key {spec.key()})")
+    print(f"wrote {out} ({dataset.n_sets} sets, spec key {source.data_key()})")
     return 0
 
 

@@ -25,7 +25,7 @@ from gslbench.benchmark.harness.matrix import Cell, expand, skip_reason
 from gslbench.benchmark.harness.progress import Progress
 from gslbench.benchmark.harness.provenance import git_commit, machine, package_versions
 from gslbench.benchmark.harness.runner import (
-    Condition, cache_path, conditions, generate_datasets, needed_specs, run_cell, skipped_row,
+    Condition, conditions, generate_datasets, needed_sources, run_cell, skipped_row,
 )
 from gslbench.benchmark.harness.store import CSV_NAME, ResultStore, utc_now
 
@@ -61,13 +61,13 @@ def _check_same_config(store: ResultStore, config: BenchmarkConfig, out: Path, f
 def _generate(config: BenchmarkConfig, cells: list[Cell], cache: Path, execution: Execution, quiet: bool) -> None:
     """Generate every dataset the cells need and the cache lacks, on this machine (the cache is
     here; Dask workers that cannot see it regenerate what they need)."""
-    specs = [s for s in needed_specs(cells, config.robustness) if not cache_path(s, cache).exists()]
-    if not specs:
+    sources = [s for s in needed_sources(cells, config.robustness) if s.needs_generating(cache)]
+    if not sources:
         return
     cache.mkdir(parents=True, exist_ok=True)
-    progress = Progress(total=len(specs), desc="datasets", quiet=quiet, failures=False)
+    progress = Progress(total=len(sources), desc="datasets", quiet=quiet, failures=False)
     try:
-        for _ in generate_datasets(specs, cache, execution.jobs):
+        for _ in generate_datasets(sources, cache, execution.jobs):
             progress.update("generated")
     finally:
         progress.close()
@@ -84,7 +84,7 @@ def _label(cell: Cell, rows: list[dict]) -> str:
 class _Plan:
     """What this invocation has to do."""
 
-    conditions: dict[str, list[Condition]]  # dataset key -> conditions of its cells
+    conditions: dict[str, list[Condition]]  # data key -> conditions of its cells
     wanted: dict[str, list[str]]            # cell key -> condition names the config asks for
     to_run: list[Cell]
     n_done: int
@@ -106,8 +106,8 @@ def _plan(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: s
     """Skip the complete cells; record the ones their method declares invalid; the rest run."""
     conds: dict[str, list[Condition]] = {}
     for cell in cells:
-        conds.setdefault(cell.spec.key(), conditions(cell.spec, cfg.robustness))
-    wanted = {c.key: [cond.name for cond in conds[c.spec.key()]] for c in cells}
+        conds.setdefault(cell.source.data_key(), conditions(cell.source, cfg.robustness))
+    wanted = {c.key: [cond.name for cond in conds[c.source.data_key()]] for c in cells}
     done = store.completed(wanted)
     to_run, n_skipped = [], 0
     for cell in (c for c in cells if c.key not in done):
@@ -127,7 +127,7 @@ def _run_cells(store: ResultStore, plan: _Plan, n_cells: int, cache: Path, execu
         return 0
     progress = Progress(total=n_cells, initial=n_cells - len(plan.to_run), quiet=quiet)
     by_key = {c.key: c for c in plan.to_run}
-    tasks = [(c, plan.conditions[c.spec.key()], str(cache)) for c in plan.to_run]
+    tasks = [(c, plan.conditions[c.source.data_key()], str(cache)) for c in plan.to_run]
     failures = 0
     try:
         for key, rows in execute(run_cell, tasks, backend=execution.backend, jobs=execution.jobs):

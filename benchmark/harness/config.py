@@ -6,6 +6,7 @@ config file's path and names the key and the allowed values (the CLI prints it, 
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import tomllib
@@ -13,30 +14,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from gslbench.datasets.axes import AXES, CORRUPTION_AXES
 from gslbench.datasets.errors import InputError
-from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
+from gslbench.datasets.source import DEFAULT_SOURCE, DataSource, load_all_sources, load_source, sources_supporting
 from gslbench.methods.base import load_method, method_parameters
 
-from gslbench.benchmark.harness.dataset_options import DatasetOptions, parse_options, split_dataset_table
-
-TOP_LEVEL_KEYS = ("title", "description", "dataset", "method", "robustness", "execution")
+TOP_LEVEL_KEYS = ("title", "description", "dataset", "method", "robustness", "execution", "report")
 METHOD_KEYS = ("name", "params", "label")
-#: the test corruption's axes (§2.2.1-2.2.2)
-CORRUPTION_AXES = ("sonar", "rotation_deg", "translation")
-#: other test-time axes (the open studies of §5.3): axis -> the DatasetSpec field it sets in the
-#: test sets only. start_heading_error_deg is the lost robot's initial heading error (§1: "a robot
-#: can also become disoriented"); the furniture axes move or remove obstacles.
-SPEC_AXES = {
-    "start_heading_error_deg": "start_heading_error_deg",
-    "furniture_shift_m": "test_furniture_shift_m",
-    "furniture_remove": "test_furniture_remove",
-}
-#: the spec axes' ranges (DatasetSpec.from_mapping's: degrees, metres, probability)
-SPEC_AXIS_RANGES = {"start_heading_error_deg": (0.0, 180.0), "furniture_shift_m": (0.0, 16.0),
-                    "furniture_remove": (0.0, 1.0)}
-ROBUSTNESS_AXES = (*CORRUPTION_AXES, *SPEC_AXES)
+#: ``[dataset]`` keys the harness handles for every source
+COMMON_DATASET_KEYS = ("source", "seed", "seeds")
 EXECUTION_KEYS = ("jobs", "backend", "scheduler")
 BACKENDS = ("loky", "dask")
+#: ``[report]`` keys: optional report modules, all off by default
+REPORT_KEYS = ("paper", "ocr_comparison")
 
 
 @dataclass(frozen=True)
@@ -63,21 +53,42 @@ class MethodEntry:
 class Robustness:
     """The ``[robustness]`` table: test conditions at which trained models are re-tested.
 
-    Each axis is varied alone from the dataset's test sets: the three corruption axes, and the
-    :data:`SPEC_AXES` (initial heading error, furniture moved or removed), which change that
-    field of the test sets only. The zero-corruption point is always added.
+    Each axis (:data:`gslbench.datasets.axes.AXES`) is varied alone from the dataset's test
+    sets; the zero-corruption point is always added.
+
+    Attributes
+    ----------
+    values : dict of str to tuple of float
+        Axis name -> the values to test at (axes not swept are absent or empty).
     """
 
-    sonar: tuple[float, ...] = ()
-    rotation_deg: tuple[float, ...] = ()
-    translation: tuple[float, ...] = ()
-    start_heading_error_deg: tuple[float, ...] = ()
-    furniture_shift_m: tuple[float, ...] = ()
-    furniture_remove: tuple[float, ...] = ()
+    values: Mapping[str, tuple[float, ...]] = field(default_factory=dict)
+
+    def swept(self) -> list[tuple[str, tuple[float, ...]]]:
+        """(axis, values) of every swept axis, in registry order."""
+        return [(a, tuple(self.values[a])) for a in AXES if self.values.get(a)]
 
     def to_dict(self) -> dict[str, list[float]]:
-        """The axes as lists; a spec axis only when swept (so configs without one keep their key)."""
-        return {a: list(getattr(self, a)) for a in ROBUSTNESS_AXES if a in CORRUPTION_AXES or getattr(self, a)}
+        """The axes as lists: a corruption axis always, another only when swept (so configs
+        without one keep their key)."""
+        return {a: list(self.values.get(a, ())) for a, axis in AXES.items() if axis.corruption or self.values.get(a)}
+
+
+@dataclass(frozen=True)
+class ReportOptions:
+    """The ``[report]`` table: which optional report modules run.
+
+    Attributes
+    ----------
+    paper : bool
+        The seed paper's replication sections (:mod:`gslbench.benchmark.report.paper`): paper vs
+        measured, why our figures differ, figure 12.
+    ocr_comparison : bool
+        The §5.2 question: the RFNN beside the OCR-like network on the same data, by feature count.
+    """
+
+    paper: bool = False
+    ocr_comparison: bool = False
 
 
 @dataclass(frozen=True)
@@ -108,47 +119,47 @@ class BenchmarkConfig:
         The file it was read from.
     text : str
         The file's text, as given (stored in the results' ``runs`` table).
-    dataset : DatasetSpec
-        The ``[dataset]`` table with ``seed`` left at its default; see :attr:`seeds`.
-    options : DatasetOptions
-        The ``[dataset]`` keys the harness handles (unknown rooms, the digits dataset).
+    source : DataSource
+        The ``[dataset]`` table's data source (``source = "..."``, default rooms) at seed 0;
+        see :attr:`seeds`.
     seeds : tuple of int
         One dataset (and one cell per method variant) per seed.
     methods : tuple of MethodEntry
     robustness : Robustness or None
     execution : Execution
+    report : ReportOptions
     title, description : str
         Free text used by the report.
     """
 
     path: Path
     text: str
-    dataset: DatasetSpec
+    source: DataSource
     seeds: tuple[int, ...]
     methods: tuple[MethodEntry, ...]
     robustness: Robustness | None = None
     execution: Execution = field(default_factory=Execution)
     title: str = ""
     description: str = ""
-    options: DatasetOptions = field(default_factory=DatasetOptions)
+    report: ReportOptions = field(default_factory=ReportOptions)
 
-    def specs(self) -> list[DatasetSpec]:
-        """The dataset spec of each seed, in seed order."""
-        return [self.dataset.replace(seed=s) for s in self.seeds]
+    def sources(self) -> list[DataSource]:
+        """The data source at each seed, in seed order."""
+        return [self.source.with_seed(s) for s in self.seeds]
 
     def to_dict(self) -> dict[str, Any]:
         """The parsed config as plain JSON-able data."""
         return {
             "title": self.title,
             "description": self.description,
-            "dataset": {k: v for k, v in self.dataset.to_dict().items() if k != "seed"} | {"seeds": list(self.seeds)}
-            | self.options.to_dict(),
+            "dataset": {"source": self.source.name, **self.source.to_dict(), "seeds": list(self.seeds)},
             "method": [
                 {"name": m.name, "params": {k: list(v) for k, v in m.params.items()}, "label": m.label}
                 for m in self.methods
             ],
             "robustness": None if self.robustness is None else self.robustness.to_dict(),
             "execution": {"jobs": self.execution.jobs, "backend": self.execution.backend, "scheduler": self.execution.scheduler},
+            "report": dataclasses.asdict(self.report),
         }
 
     def canonical_json(self) -> str:
@@ -158,11 +169,14 @@ class BenchmarkConfig:
     def key(self) -> str:
         """Hash of what determines the results: dataset, seeds, methods and robustness.
 
-        Title, description and ``[execution]`` are left out: they change no result, so editing
-        them (or running with another ``--jobs``) is not a changed config.
+        Title, description, ``[execution]`` and ``[report]`` are left out: they change no result,
+        so editing them (or running with another ``--jobs``) is not a changed config. The default
+        source's name is left out too, so configs written before sources existed keep their key.
         """
         d = self.to_dict()
         payload = {k: d[k] for k in ("dataset", "method", "robustness")}
+        if payload["dataset"]["source"] == DEFAULT_SOURCE:
+            payload["dataset"] = {k: v for k, v in payload["dataset"].items() if k != "source"}
         text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -195,25 +209,43 @@ def load_config(path: str | Path) -> BenchmarkConfig:
     return parse_config(table, path=path, text=text)
 
 
-def parse_dataset_table(dataset_table: Any, path: Path) -> tuple[DatasetSpec, tuple[int, ...], DatasetOptions]:
-    """Validate a config's ``[dataset]`` table: the spec (rooms folder resolved), seeds, options.
+def parse_dataset_table(dataset_table: Any, path: Path) -> tuple[DataSource, tuple[int, ...]]:
+    """Validate a config's ``[dataset]`` table: its data source (at seed 0) and seeds.
 
-    Shared by ``gslbench run`` and ``gslbench generate``.
+    Shared by ``gslbench run`` and ``gslbench generate``. ``source`` picks the registered
+    source (default ``"rooms"``); ``seed``/``seeds`` are the harness's; every other key must be
+    one of the source's :attr:`~gslbench.datasets.source.DataSource.keys`.
 
     Raises
     ------
     InputError
         One line naming ``path``, the key, the reason and the fix.
     """
-    where = str(path)
+    where = f"{path}: [dataset]"
     if not isinstance(dataset_table, Mapping):
-        raise InputError(f"{where}: [dataset] must be a table")
-    spec_table, _ = split_dataset_table(dataset_table)
-    spec = DatasetSpec.from_mapping(spec_table, where=f"{where}: [dataset]")
-    spec = resolve_rooms(spec, path, where)
-    options = parse_options(dataset_table, spec, f"{where}: [dataset]")
-    seeds = _seeds(dataset_table, spec.seed, where)
-    return spec, seeds, options
+        raise InputError(f"{path}: [dataset] must be a table")
+    if "kind" in dataset_table:
+        raise InputError(f"{where}.kind: renamed; write source = {json.dumps(dataset_table['kind'])} instead")
+    name = dataset_table.get("source", DEFAULT_SOURCE)
+    if not isinstance(name, str):
+        raise InputError(f"{where}.source = {name!r}: must be a string, e.g. \"rooms\"")
+    try:
+        cls = load_source(name)
+    except KeyError as exc:
+        raise InputError(f"{where}.source: {exc.args[0]}") from None
+    except Exception as exc:  # noqa: BLE001 -- a broken plugin is reported as bad input, one line
+        raise InputError(f"{where}.source: data source {name!r} failed to load ({type(exc).__name__}: {exc})") from None
+    own = {k: v for k, v in dataset_table.items() if k not in COMMON_DATASET_KEYS}
+    for key in sorted(set(own) - set(cls.keys)):
+        others = [n for n, c in load_all_sources().items() if n != name and key in c.keys]
+        hint = f'; it applies to source = "{others[0]}"' if others else ""
+        raise InputError(f'{where}.{key}: not a key of source = "{name}"{hint}; '
+                         f"allowed keys: {', '.join(sorted((*COMMON_DATASET_KEYS, *cls.keys)))}")
+    seed = dataset_table.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError(f"{where}.seed = {seed!r}: must be an integer >= 0")
+    source = cls.from_table(own, path.parent, where)
+    return source, _seeds(dataset_table, seed, str(path))
 
 
 def parse_config(table: Mapping[str, Any], path: Path, text: str = "") -> BenchmarkConfig:
@@ -223,7 +255,7 @@ def parse_config(table: Mapping[str, Any], path: Path, text: str = "") -> Benchm
     title = _string(table.get("title", ""), f"{where}: title")
     description = _string(table.get("description", ""), f"{where}: description")
 
-    spec, seeds, options = parse_dataset_table(table.get("dataset", {}), path)
+    source, seeds = parse_dataset_table(table.get("dataset", {}), path)
 
     raw_methods = table.get("method")
     if raw_methods is None:
@@ -234,14 +266,12 @@ def parse_config(table: Mapping[str, Any], path: Path, text: str = "") -> Benchm
 
     robustness = None
     if "robustness" in table:
-        robustness = _robustness(table["robustness"], f"{where}: [robustness]")
-        if options.kind == "digits":
-            raise InputError(f'{where}: [robustness] re-tests rooms at other test conditions; it does not apply to '
-                             'kind = "digits": remove it')
+        robustness = _robustness(table["robustness"], type(source), f"{where}: [robustness]")
     execution = _execution(table.get("execution", {}), f"{where}: [execution]")
+    report = _report(table.get("report", {}), f"{where}: [report]")
     return BenchmarkConfig(
-        path=path, text=text, dataset=spec.replace(seed=0), seeds=seeds, methods=methods,
-        robustness=robustness, execution=execution, title=title, description=description, options=options,
+        path=path, text=text, source=source, seeds=seeds, methods=methods,
+        robustness=robustness, execution=execution, title=title, description=description, report=report,
     )
 
 
@@ -255,21 +285,6 @@ def _string(value: Any, where: str) -> str:
     if not isinstance(value, str):
         raise InputError(f"{where} = {value!r}: must be a string")
     return value
-
-
-def resolve_rooms(spec: DatasetSpec, path: Path, where: str) -> DatasetSpec:
-    """A rooms folder is relative to the config file; it must exist."""
-    if spec.rooms == "builtin":
-        return spec
-    folder = Path(spec.rooms).expanduser()
-    if not folder.is_absolute():
-        folder = (path.parent / folder).resolve()
-    if not folder.is_dir():
-        raise InputError(
-            f"{where}: [dataset].rooms = {spec.rooms!r}: no such folder ({folder}); "
-            'give "builtin" or a folder of room JSON files (relative to the config file)'
-        )
-    return spec.replace(rooms=str(folder))
 
 
 def _seeds(table: Mapping[str, Any], seed: int, where: str) -> tuple[int, ...]:
@@ -330,27 +345,38 @@ def _method(table: Mapping[str, Any], where: str) -> MethodEntry:
     return MethodEntry(name=name, params=params, label=label)
 
 
-def _robustness(table: Any, where: str) -> Robustness:
+def _robustness(table: Any, source: type[DataSource], where: str) -> Robustness:
     if not isinstance(table, Mapping):
-        raise InputError(f"{where} must be a table of {', '.join(ROBUSTNESS_AXES)}")
-    _reject_unknown(table, ROBUSTNESS_AXES, where, "[robustness]")
+        raise InputError(f"{where} must be a table of {', '.join(AXES)}")
+    _reject_unknown(table, tuple(AXES), where, "[robustness]")
+    if not set(CORRUPTION_AXES) <= set(source.axes):  # the always-added no-corruption condition needs them
+        raise InputError(f'{where}: source = "{source.name}" has no test corruption to vary '
+                         f"(it supports {', '.join(source.axes) or 'no robustness axis'}); remove [robustness]")
     axes: dict[str, tuple[float, ...]] = {}
-    for axis in ROBUSTNESS_AXES:
-        values = table.get(axis, [])
+    for name, axis in AXES.items():
+        values = table.get(name, [])
         values = values if isinstance(values, list) else [values]
-        for v in values:
-            if axis in SPEC_AXES:
-                lo, hi = SPEC_AXIS_RANGES[axis]
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
-                    raise InputError(f"{where}.{axis} = {v!r}: must be a number in [{lo:g}, {hi:g}]")
-            else:  # the same ranges as the dataset's corruption (§2.2.1-2.2.2)
-                Corruption(**{axis: v}).validate(where)
-        labels = [f"{float(v):g}" for v in values]  # the condition names (runner.conditions)
+        if values and name not in source.axes:
+            supported = ", ".join(sources_supporting(name)) or "none"
+            raise InputError(f'{where}.{name}: source = "{source.name}" does not support this axis '
+                             f"(sources that do: {supported}); remove it")
+        checked = tuple(axis.check(v, where) for v in values)
+        labels = [f"{v:g}" for v in checked]  # the condition names (axes.condition_name)
         if len(set(labels)) != len(labels):
-            raise InputError(f"{where}.{axis} = {values!r}: repeats a value (conditions are named "
+            raise InputError(f"{where}.{name} = {values!r}: repeats a value (conditions are named "
                              f"by {', '.join(labels)}); list each value once")
-        axes[axis] = tuple(float(v) for v in values)
-    return Robustness(**axes)
+        axes[name] = checked
+    return Robustness(axes)
+
+
+def _report(table: Any, where: str) -> ReportOptions:
+    if not isinstance(table, Mapping):
+        raise InputError(f"{where} must be a table of {', '.join(REPORT_KEYS)}")
+    _reject_unknown(table, REPORT_KEYS, where, "[report]")
+    for key, value in table.items():
+        if not isinstance(value, bool):
+            raise InputError(f"{where}.{key} = {value!r}: must be true or false")
+    return ReportOptions(**table)
 
 
 def _execution(table: Any, where: str) -> Execution:

@@ -1,4 +1,4 @@
-"""The benchmark matrix: cells (dataset spec, method, params, seed), their keys and seeds.
+"""The benchmark matrix: cells (data source at a seed, method, params), their keys and seeds.
 
 Lists in a ``[[method]]`` table's ``params`` expand by Cartesian product. A cell's key is a
 hash of its canonical, order-independent description, so reordering a TOML file changes no
@@ -14,11 +14,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from gslbench.datasets.errors import InputError
-from gslbench.datasets.simulator.spec import DatasetSpec
+from gslbench.datasets.source import DataSource
 from gslbench.methods.base import ImageMethod, load_method, method_parameters
 
 from gslbench.benchmark.harness.config import BenchmarkConfig, MethodEntry
-from gslbench.benchmark.harness.dataset_options import DatasetOptions
 
 
 def canonical_json(value: Any) -> str:
@@ -26,15 +25,11 @@ def canonical_json(value: Any) -> str:
     return json.dumps(value, sort_keys=True, separators=(",", ":"))
 
 
-def cell_key(spec: DatasetSpec, method: str, params: dict[str, Any], options: DatasetOptions | None = None) -> str:
-    """16 hex digits of the sha256 of the cell's canonical JSON (the seed is inside the spec;
-    ``spec.key()`` brings in the room files' contents).
-
-    ``options`` (unknown rooms, the digits dataset) enter the hash through
-    :meth:`DatasetOptions.describe`; the default options leave the key as without them.
-    """
-    dataset = spec.to_dict() if options is None else options.describe(spec)
-    text = canonical_json({"dataset": dataset, "rooms": spec.key(), "method": method, "params": params})
+def cell_key(source: DataSource, method: str, params: dict[str, Any]) -> str:
+    """16 hex digits of the sha256 of the cell's canonical JSON: the source's
+    :meth:`~gslbench.datasets.source.DataSource.cell_payload` (the seed is inside it) plus the
+    method and its params."""
+    text = canonical_json(source.cell_payload() | {"method": method, "params": params})
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -49,8 +44,8 @@ class Cell:
 
     Attributes
     ----------
-    spec : DatasetSpec
-        The dataset (its ``seed`` is the cell's seed).
+    source : DataSource
+        The data at the cell's seed.
     method : str
         Registered method name.
     params : dict
@@ -58,22 +53,19 @@ class Cell:
     variant : str
         Readable label, e.g. ``"rfnn features=3"``.
     key : str
-        :func:`cell_key` of (spec, method, params, options).
-    options : DatasetOptions
-        The harness-level ``[dataset]`` options (unknown rooms, the digits dataset).
+        :func:`cell_key` of (source, method, params).
     """
 
-    spec: DatasetSpec
+    source: DataSource
     method: str
     params: dict[str, Any]
     variant: str
     key: str
-    options: DatasetOptions = DatasetOptions()
 
     @property
     def seed(self) -> int:
         """The dataset seed."""
-        return self.spec.seed
+        return self.source.seed
 
     def estimator_params(self, method_cls: type) -> dict[str, Any]:
         """Constructor arguments: :attr:`params`, plus ``random_state`` from the key if the
@@ -112,11 +104,11 @@ def expand(config: BenchmarkConfig) -> list[Cell]:
     cells: list[Cell] = []
     seen_keys: dict[str, str] = {}
     seen_variants: dict[str, str] = {}
-    for spec in config.specs():
+    for source in config.sources():
         for i, entry in enumerate(config.methods):
             where = f"{config.path}: [[method]] #{i + 1}"
             for params in param_grid(entry.params):
-                key = cell_key(spec, entry.name, params, config.options)
+                key = cell_key(source, entry.name, params)
                 variant = variant_label(entry, params)
                 identity = canonical_json({"method": entry.name, "params": params})
                 if key in seen_keys:
@@ -124,24 +116,24 @@ def expand(config: BenchmarkConfig) -> list[Cell]:
                 if seen_variants.setdefault(variant, identity) != identity:
                     raise InputError(f"{where}: variant name {variant!r} is used twice; give the entries distinct labels")
                 seen_keys[key] = where
-                cells.append(Cell(spec=spec, method=entry.name, params=params, variant=variant, key=key,
-                                  options=config.options))
+                cells.append(Cell(source=source, method=entry.name, params=params, variant=variant, key=key))
     return cells
 
 
 def skip_reason(cell: Cell) -> str | None:
     """The method's reason to skip the cell (``Method.invalid_reason``), or ``None``.
 
-    On the digits dataset only image methods run (§5.2's question is about images): a method
-    that does not take images (not an :class:`~gslbench.methods.base.ImageMethod`) is skipped. The
-    built-in methods check ``invalid_reason`` on the paper's 29 x 29 room character, so on the
-    8 x 8 digits it is not asked; the method's own ``fit`` validates its params for the input
-    it is given (a bad value fails the cell with the method's message).
+    On a source that gives images (:attr:`~gslbench.datasets.source.DataSource.given_images`,
+    e.g. the digits) only image methods run: a method that does not take images (not an
+    :class:`~gslbench.methods.base.ImageMethod`) is skipped. The built-in methods check
+    ``invalid_reason`` on the paper's 29 x 29 room character, so on given images it is not
+    asked; the method's own ``fit`` validates its params for the input it is given (a bad
+    value fails the cell with the method's message).
     """
     cls = load_method(cell.method)
-    if cell.options.kind == "digits":
+    if cell.source.given_images:
         if not issubclass(cls, ImageMethod):
-            return (f'kind = "digits": {cell.method} is not an image method (it prepares sonar runs, not images); '
-                    "the digits study runs image methods only")
+            return (f'source = "{cell.source.name}" gives images: {cell.method} is not an image method (it '
+                    "prepares sonar runs, not images); only image methods run on it")
         return None
     return cls.invalid_reason(dict(cell.params))

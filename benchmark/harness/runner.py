@@ -1,27 +1,25 @@
 """Running cells: test conditions, dataset preparation, and a cell as a pure function of rows.
 
-A cell trains one method variant on one dataset's training sets and tests it on every test
-condition: ``"test"`` (the dataset's own test sets) and, with ``[robustness]``, freshly
-generated test sets at other corruptions, initial heading errors or furniture changes. Each
-phase is timed separately (DESIGN.md, "Method interface"): ``prepare`` of the training sets,
-``fit``, then per condition ``prepare`` of the test sets (after ``fit``: the Kohonen method's
-fine shifting needs the trained map) and ``predict``. A cell that raises gives one
+A cell trains one method variant on its data source's training sets and tests it on every test
+condition: ``"test"`` (the source's own test sets) and, with ``[robustness]``, the source's
+test sets at other values of one robustness axis (:data:`gslbench.datasets.axes.AXES`). Each
+phase is timed separately (docs/architecture.md, "Method interface"): ``prepare`` of the
+training sets, ``fit``, then per condition ``prepare`` of the test sets (after ``fit``, so a
+method's preprocessing may use the trained model) and ``predict``. A cell that raises gives one
 ``status="failed"`` row instead; nothing is raised.
 
-The open studies (:mod:`gslbench.benchmark.harness.dataset_options`) change what a cell sees, not how it runs:
-with unknown rooms the model is trained on the other rooms, ``accuracy`` is over the test sets
-of trained rooms, and every row stores each test set's top score (for the rejection trade-off);
-on the digits the images are the input (no ``prepare``, preprocessing time 0).
+The runner never names a source: with withheld classes (:attr:`DataSource.withheld`, e.g.
+unknown rooms) the accuracy is over the test sets of trained classes and every row stores each
+test set's top score (for the rejection trade-off); a source that gives images has no
+``prepare`` (preprocessing time 0).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import multiprocessing
 import time
 import traceback
-from collections import OrderedDict
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,15 +27,13 @@ from typing import Any, Iterator, Sequence
 
 import numpy as np
 
-from gslbench.datasets.dataset import Dataset
-from gslbench.datasets.simulator.generate import load_or_generate
-from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
+from gslbench.datasets.axes import CORRUPTION_AXES, NONE_CONDITION, condition_name
+from gslbench.datasets.source import UNKNOWN, DataSource, Split
 from gslbench.methods.base import load_method
 
-from gslbench.benchmark.harness.config import CORRUPTION_AXES, SPEC_AXES, Robustness
+from gslbench.benchmark.harness.config import Robustness
 from gslbench.benchmark.harness.matrix import Cell, canonical_json
 from gslbench.benchmark.harness.schema import RESULT_COLUMNS
-from gslbench.benchmark.harness.splits import UNKNOWN, Split, digits_splits, room_split
 
 
 @dataclass(frozen=True)
@@ -47,146 +43,85 @@ class Condition:
     Attributes
     ----------
     name : str
-        ``"test"`` or ``"robustness:<axis>=<value>"`` (axis ``none``: no corruption at all;
-        the axes: :data:`gslbench.benchmark.harness.config.ROBUSTNESS_AXES`).
-    spec : DatasetSpec
-        The dataset whose test sets are used.
+        ``"test"`` or ``"robustness:<axis>=<value>"`` (axis ``none``: no corruption at all).
+    source : DataSource
+        The data whose test sets are used.
     """
 
     name: str
-    spec: DatasetSpec
+    source: DataSource
 
 
-def robustness_spec(spec: DatasetSpec, corruption: Corruption | None = None, **fields: float) -> DatasetSpec:
-    """Test sets only, same seed and rooms as ``spec``, at another test corruption and/or with
-    other spec ``fields`` (e.g. ``start_heading_error_deg``); the training sets are not generated.
+def conditions(source: DataSource, robustness: Robustness | None) -> list[Condition]:
+    """The test conditions of every cell on ``source``.
 
-    A test set is a pure function of (seed, room, set index) and the spec (paired draws,
-    :mod:`gslbench.datasets.simulator.generate`), so only the changed field differs from ``spec``'s own test sets.
+    ``"test"`` first; then, if ``robustness`` is given, one condition per swept axis and value
+    with that one axis changed in the test sets (:meth:`DataSource.at_condition`), and
+    ``robustness:none=0`` (every corruption axis zero). A condition that equals the source's own
+    test sets uses them.
     """
-    changes = dict(fields) | ({} if corruption is None else {"test_corruption": corruption})
-    return spec.replace(train_per_room=0, **changes)
-
-
-def conditions(spec: DatasetSpec, robustness: Robustness | None) -> list[Condition]:
-    """The test conditions of every cell on ``spec``.
-
-    ``"test"`` first; then, if ``robustness`` is given, one condition per axis and value with
-    that one axis replaced in the test sets (a corruption axis, or a spec field of
-    :data:`~gslbench.benchmark.harness.config.SPEC_AXES`: initial heading error, furniture moved or removed),
-    and ``robustness:none=0`` (all three corruption axes zero). A condition that equals the
-    dataset's own test sets uses them.
-    """
-    out = [Condition("test", spec)]
+    out = [Condition("test", source)]
     if robustness is None:
         return out
-
-    def at(corruption: Corruption | None = None, **fields: float) -> DatasetSpec:
-        test_only = robustness_spec(spec, corruption, **fields)
-        return spec if test_only == spec.replace(train_per_room=0) else test_only
-
-    for axis in CORRUPTION_AXES:
-        for value in getattr(robustness, axis):
-            corruption = dataclasses.replace(spec.test_corruption, **{axis: value})
-            out.append(Condition(f"robustness:{axis}={value:g}", at(corruption)))
-    for axis, field in SPEC_AXES.items():
-        for value in getattr(robustness, axis):
-            out.append(Condition(f"robustness:{axis}={value:g}", at(**{field: value})))
-    out.append(Condition("robustness:none=0", at(Corruption(0.0, 0.0, 0.0))))
+    for axis, values in robustness.swept():
+        for value in values:
+            out.append(Condition(condition_name(axis, value), source.at_condition({axis: value})))
+    out.append(Condition(NONE_CONDITION, source.at_condition(dict.fromkeys(CORRUPTION_AXES, 0.0))))
     return out
 
 
-def needed_specs(cells: Sequence[Cell], robustness: Robustness | None) -> list[DatasetSpec]:
-    """Every distinct rooms dataset the cells need (their own and their robustness test sets);
-    none for digits cells."""
-    specs: dict[str, DatasetSpec] = {}
+def needed_sources(cells: Sequence[Cell], robustness: Robustness | None) -> list[DataSource]:
+    """Every distinct dataset the cells need (their own and their robustness test sets)."""
+    sources: dict[str, DataSource] = {}
     for cell in cells:
-        if cell.options.kind == "digits":
-            continue
-        for cond in conditions(cell.spec, robustness):
-            specs.setdefault(cond.spec.key(), cond.spec)
-    return list(specs.values())
+        for cond in conditions(cell.source, robustness):
+            sources.setdefault(cond.source.data_key(), cond.source)
+    return list(sources.values())
 
 
 # ---------------------------------------------------------------------- datasets
-_memo: OrderedDict[str, Dataset] = OrderedDict()
+def ensure_dataset(source: DataSource, cache_dir: str) -> str:
+    """Generate ``source``'s dataset into ``cache_dir`` unless it is there already; return its key."""
+    source.generate_into(Path(cache_dir))
+    return source.data_key()
 
 
-def cache_path(spec: DatasetSpec, cache_dir: Path) -> Path:
-    """Where :func:`gslbench.datasets.simulator.generate.load_or_generate` caches ``spec``'s dataset."""
-    return cache_dir / f"{spec.key()}.npz"
-
-
-def ensure_dataset(spec: DatasetSpec, cache_dir: str) -> str:
-    """Generate ``spec``'s dataset into ``cache_dir`` unless it is there already; return its key."""
-    load_or_generate(spec, cache_dir=Path(cache_dir))
-    return spec.key()
-
-
-def generate_datasets(specs: Sequence[DatasetSpec], cache_dir: Path, jobs: int) -> Iterator[str]:
-    """Fill the cache with the datasets of ``specs``, ``jobs`` at a time; yield each key when done.
+def generate_datasets(sources: Sequence[DataSource], cache_dir: Path, jobs: int) -> Iterator[str]:
+    """Fill the cache with the datasets of ``sources``, ``jobs`` at a time; yield each key when done.
 
     A process pool of its own (not joblib's reusable loky pool), so that the cells' workers
     start fresh: loky measures a worker's reference memory after its first task and restarts
     workers that outgrow it, and a dataset-generating first task would make that reference small.
     """
-    if jobs == 1 or len(specs) == 1:
-        for spec in specs:
-            yield ensure_dataset(spec, str(cache_dir))
+    if jobs == 1 or len(sources) == 1:
+        for source in sources:
+            yield ensure_dataset(source, str(cache_dir))
         return
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(specs)), mp_context=multiprocessing.get_context("spawn"))
+    pool = ProcessPoolExecutor(max_workers=min(jobs, len(sources)), mp_context=multiprocessing.get_context("spawn"))
     try:
-        futures = [pool.submit(ensure_dataset, spec, str(cache_dir)) for spec in specs]
+        futures = [pool.submit(ensure_dataset, source, str(cache_dir)) for source in sources]
         for future in as_completed(futures):
             yield future.result()
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def load_dataset(spec: DatasetSpec, cache_dir: str | None, keep: int = 1) -> Dataset:
-    """``spec``'s dataset from the cache, memoized per process (the ``keep`` most recent).
-
-    Only what a method may see is kept in memory (the true poses and points are dropped).
-    A worker that cannot see ``cache_dir`` (a Dask worker on another machine without a shared
-    file system) generates the dataset itself: generation is a pure function of the spec.
-    """
-    key = spec.key()
-    if key in _memo:
-        _memo.move_to_end(key)
-        return _memo[key]
-    folder = Path(cache_dir) if cache_dir is not None and Path(cache_dir).is_dir() else None
-    data = load_or_generate(spec, cache_dir=folder)
-    data = dataclasses.replace(data, points_true=None, poses_true=np.empty((0, 3)))
-    _memo[key] = data
-    while len(_memo) > keep:
-        _memo.popitem(last=False)
-    return data
-
-
 # ---------------------------------------------------------------------- rows
 def _base_row(cell: Cell, cond: Condition) -> dict[str, Any]:
     row: dict[str, Any] = dict.fromkeys(RESULT_COLUMNS)
-    options, test_spec = cell.options, cond.spec
+    source = cond.source
     row.update(
         cell_key=cell.key, condition=cond.name, method=cell.method, params=canonical_json(cell.params),
-        variant=cell.variant, seed=cell.seed, dataset_key=options.dataset_key(test_spec), dataset_kind=options.kind,
-        unknown_rooms=json.dumps(list(options.unknown_rooms)) if options.unknown_rooms else None,
+        variant=cell.variant, seed=cell.seed, dataset_key=source.data_key(), source=source.name,
+        unknown_rooms=json.dumps(list(source.withheld)) if source.withheld else None,
     )
-    if options.kind == "rooms":  # the digits have no corruption, heading or furniture
-        train, test = cell.spec.train_corruption, test_spec.test_corruption
-        row.update(
-            train_sonar=train.sonar, train_rotation_deg=train.rotation_deg, train_translation=train.translation,
-            test_sonar=test.sonar, test_rotation_deg=test.rotation_deg, test_translation=test.translation,
-            start_heading_error_deg=test_spec.start_heading_error_deg,
-            test_furniture_shift_m=test_spec.test_furniture_shift_m,
-            test_furniture_remove=test_spec.test_furniture_remove,
-        )
+    row.update(source.row_values())
     return row
 
 
 def skipped_row(cell: Cell, reason: str) -> dict[str, Any]:
     """The one row of a cell its method declares invalid."""
-    row = _base_row(cell, Condition("test", cell.spec))
+    row = _base_row(cell, Condition("test", cell.source))
     row.update(status="skipped", error=reason)
     return row
 
@@ -195,7 +130,7 @@ def _failed_row(cell: Cell, phase: str, exc: BaseException) -> dict[str, Any]:
     frame = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
     where = f" (at {Path(frame.filename).name}:{frame.lineno})" if frame else ""
     message = " ".join(str(exc).split())  # one line
-    row = _base_row(cell, Condition("test", cell.spec))
+    row = _base_row(cell, Condition("test", cell.source))
     row.update(status="failed", error=f"{phase}: {type(exc).__name__}: {message}{where}")
     return row
 
@@ -264,15 +199,6 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
     return out
 
 
-def _test_split(cell: Cell, cond: Condition, cache_dir: str | None, keep: int, data: Dataset | None) -> Split:
-    """The test split of a condition: the digits' test images, or the condition's dataset's
-    test sets (the cell's own ``data`` when the condition is the cell's dataset)."""
-    if cell.options.kind == "digits":
-        return digits_splits(cell.seed, cell.options)[1]
-    test_data = data if data is not None and cond.spec == cell.spec else load_dataset(cond.spec, cache_dir, keep)
-    return room_split(test_data, "test", cell.options.unknown_rooms)
-
-
 def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> tuple[str, list[dict[str, Any]]]:
     """Train the cell's method once and test it on every condition.
 
@@ -282,7 +208,7 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
     conds : sequence of Condition
         From :func:`conditions` (``"test"`` first).
     cache_dir : str or None
-        The dataset cache the parent filled.
+        The dataset cache the parent filled (:func:`generate_datasets`).
 
     Returns
     -------
@@ -296,13 +222,9 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
     try:
         cls = load_method(cell.method)
         phase.name = "load dataset"
-        keep = len({cond.spec.key() for cond in conds})  # the next cell of this seed needs the same ones
-        data = None
-        if cell.options.kind == "digits":
-            train = digits_splits(cell.seed, cell.options)[0]
-        else:
-            data = load_dataset(cell.spec, cache_dir, keep)
-            train = room_split(data, "train", cell.options.unknown_rooms)
+        cache = None if cache_dir is None else Path(cache_dir)
+        keep = len({cond.source.data_key() for cond in conds})  # the next cell of this seed needs the same ones
+        train = cell.source.split("train", cache, keep)
         phase.name = "init"
         estimator = cls(**cell.estimator_params(cls))
         phase.name = "prepare(train)"
@@ -317,11 +239,11 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
         rows = []
         tested: dict[str, dict[str, Any]] = {}  # dataset key -> its test results (a spec is tested once)
         for cond in conds:
-            key = cond.spec.key()
+            key = cond.source.data_key()
             if key not in tested:
                 phase.name = f"load dataset ({cond.name})"
-                test = _test_split(cell, cond, cache_dir, keep, data)
-                tested[key] = _test(estimator, test, cond, phase, scores=bool(cell.options.unknown_rooms))
+                test = cond.source.split("test", cache, keep)
+                tested[key] = _test(estimator, test, cond, phase, scores=bool(cell.source.withheld))
             row = _base_row(cell, cond)
             row.update(
                 tested[key], n_train=len(train), prepare_train_ms_per_set=_ms_per_set(prepare_train, len(train)),

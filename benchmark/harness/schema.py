@@ -1,25 +1,30 @@
 """The results store's tables: the contract between the runner (writer) and the report (reader).
 
-One row of ``results`` per cell and test condition (DESIGN.md, "Results").
+One row of ``results`` per cell and test condition (docs/architecture.md, "Results"). The
+columns are the harness's own, one per robustness axis (:data:`gslbench.datasets.axes.AXES`,
+the row's test value on that axis), and every registered data source's own
+(:attr:`gslbench.datasets.source.DataSource.columns`); a source or axis added later adds its
+columns, and the store adds them to an existing database (NULL in older rows).
 """
 
 from __future__ import annotations
 
-#: ``results`` columns and their SQLite types, in order.
-RESULT_COLUMNS: dict[str, str] = {
-    "cell_key": "TEXT NOT NULL",          # hash of (dataset spec, method, params, seed)
-    "condition": "TEXT NOT NULL",         # "test", or "robustness:<axis>=<value>" (axis: sonar|rotation_deg|translation|
-                                          # start_heading_error_deg|furniture_shift_m|furniture_remove|none)
+from gslbench.datasets.axes import AXES
+from gslbench.datasets.source import load_all_sources
+
+_KEY_COLUMNS: dict[str, str] = {
+    "cell_key": "TEXT NOT NULL",          # hash of (data source at its seed, method, params)
+    "condition": "TEXT NOT NULL",         # "test", or "robustness:<axis>=<value>" (axis: one of AXES, or none)
     "method": "TEXT NOT NULL",            # registered name
     "params": "TEXT NOT NULL",            # canonical JSON of the method params (sorted keys)
     "variant": "TEXT NOT NULL",           # readable label, e.g. "rfnn features=3"
     "seed": "INTEGER NOT NULL",
-    "dataset_key": "TEXT NOT NULL",       # DatasetSpec.key() of the data the row was tested on
-    "train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL",
-    "test_sonar": "REAL", "test_rotation_deg": "REAL", "test_translation": "REAL",
-    "start_heading_error_deg": "REAL",    # the test sets' initial heading error (degrees); NULL for digits
+    "dataset_key": "TEXT NOT NULL",       # DataSource.data_key() of the data the row was tested on
+}
+
+_RESULT_COLUMNS: dict[str, str] = {
     "n_train": "INTEGER", "n_test": "INTEGER",
-    "accuracy": "REAL",                   # fraction in [0, 1], over the test sets of rooms the model was trained on
+    "accuracy": "REAL",                   # fraction in [0, 1], over the test sets of classes the model was trained on
     "connections": "INTEGER",             # NULL when the method does not report synapses
     "free_parameters": "INTEGER",
     "prepare_train_ms_per_set": "REAL",   # preprocessing of the training sets, per set
@@ -29,16 +34,24 @@ RESULT_COLUMNS: dict[str, str] = {
     "status": "TEXT NOT NULL",            # "ok" | "failed" | "skipped"
     "error": "TEXT",                      # error text (failed) or reason (skipped)
     "rooms": "TEXT",                      # JSON list of class names, label order
-    "y_true": "TEXT",                     # JSON list of true labels of the test sets (-1: an unknown room)
+    "y_true": "TEXT",                     # JSON list of true labels of the test sets (-1: a withheld class)
     "y_pred": "TEXT",                     # JSON list of predicted labels
-    # the open studies (§5.2-5.3); NULL in rows written before these columns existed
-    "test_furniture_shift_m": "REAL",     # test sets' obstacles moved by up to this (metres); NULL for digits
-    "test_furniture_remove": "REAL",      # test sets' probability of removing each obstacle; NULL for digits
-    "dataset_kind": "TEXT",               # "rooms" | "digits" (scikit-learn's handwritten digits, §5.2)
-    "unknown_rooms": "TEXT",              # JSON list of rooms withheld from training (their y_true: -1), or NULL
-    "score_source": "TEXT",               # unknown rooms only: "decision_function" | "predict_proba" | NULL (none)
-    "scores": "TEXT",                     # unknown rooms only: JSON list, each test set's top class score
+    "source": "TEXT",                     # the data source's registered name ([dataset] source); NULL in older rows
+    "unknown_rooms": "TEXT",              # JSON list of classes withheld from training (their y_true: -1), or NULL
+    "score_source": "TEXT",               # withheld classes only: "decision_function" | "predict_proba" | NULL (none)
+    "scores": "TEXT",                     # withheld classes only: JSON list, each test set's top class score
 }
+
+
+def result_columns() -> dict[str, str]:
+    """Every ``results`` column and its SQLite type, in order (module docstring)."""
+    sources = {name: kind for cls in load_all_sources().values() for name, kind in cls.columns.items()}
+    axes = {axis.column: "REAL" for axis in AXES.values()}
+    return _KEY_COLUMNS | sources | axes | _RESULT_COLUMNS
+
+
+#: ``results`` columns and their SQLite types, in order.
+RESULT_COLUMNS: dict[str, str] = result_columns()
 
 #: ``runs`` columns: one row per invocation of ``gslbench run``.
 RUN_COLUMNS: dict[str, str] = {

@@ -14,6 +14,9 @@ import pandas as pd
 from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report.figures import method_colors
 
+#: a report section: ``(ctx) -> markdown | None`` (``None``: no data for it, left out)
+Section = Callable[["ReportContext"], "str | None"]
+
 
 @dataclass
 class ReportContext:
@@ -27,11 +30,14 @@ class ReportContext:
         Where figures are written (``DIR/figures``).
     figures_link : str
         The same folder relative to the report file, as the markdown links it.
+    headline_lines : list of Section
+        Extra headline lines (e.g. the paper's), each ``(ctx) -> "- ..." | None``.
     """
 
     data: rd.ReportData
     figures_dir: Path
     figures_link: str
+    headline_lines: list[Section] = field(default_factory=list)
     _figures: list[str] = field(default_factory=list, init=False)
 
     @functools.cached_property

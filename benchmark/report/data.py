@@ -25,36 +25,18 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from gslbench.datasets.axes import AXES, CORRUPTION_AXES
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.source import DEFAULT_SOURCE, DataSource, load_source
 from gslbench.methods.base import load_method, method_parameters
 
 from gslbench.benchmark.harness.schema import RESULT_COLUMNS
 
-#: robustness axis -> the ``results`` column holding its test value (corruption, heading, furniture)
-AXIS_COLUMNS: dict[str, str] = {
-    "sonar": "test_sonar",
-    "rotation_deg": "test_rotation_deg",
-    "translation": "test_translation",
-    "start_heading_error_deg": "start_heading_error_deg",
-    "furniture_shift_m": "test_furniture_shift_m",
-    "furniture_remove": "test_furniture_remove",
-}
-
-#: the corruption axes (the others: heading error and furniture, the open studies of §5.3)
-CORRUPTION_AXIS_NAMES = ("sonar", "rotation_deg", "translation")
+#: robustness axis -> the ``results`` column holding its test value (the axes' registry)
+AXIS_COLUMNS: dict[str, str] = {name: axis.column for name, axis in AXES.items()}
 
 #: robustness axis -> readable axis label with its unit
-AXIS_LABELS: dict[str, str] = {
-    "sonar": "sonar corruption C_s (fraction of range)",
-    "rotation_deg": "rotation corruption C_r (degrees per turn)",
-    "translation": "translation corruption C_t (fraction of leg)",
-    "start_heading_error_deg": "initial heading error (degrees, uniform in ±e)",
-    "furniture_shift_m": "furniture moved by up to (metres)",
-    "furniture_remove": "probability of removing each obstacle",
-}
-
-#: columns added with the open studies: NULL in a rooms row written before them means the default 0
-_LATER_ZERO_COLUMNS = ("test_furniture_shift_m", "test_furniture_remove")
+AXIS_LABELS: dict[str, str] = {name: axis.label for name, axis in AXES.items()}
 
 
 @dataclass
@@ -79,9 +61,38 @@ class ReportData:
     config: dict[str, Any]
 
     @property
-    def kind(self) -> str:
-        """The latest run's dataset: ``"rooms"`` (the paper's) or ``"digits"`` (§5.2 study)."""
-        return str(self.config.get("dataset", {}).get("kind", "rooms"))
+    def source_name(self) -> str:
+        """The latest run's data source (``[dataset] source``; ``kind`` in configs before sources existed)."""
+        table = self.config.get("dataset", {})
+        return str(table.get("source", table.get("kind", DEFAULT_SOURCE)))
+
+    @property
+    def source(self) -> type[DataSource]:
+        """The latest run's data source class.
+
+        Raises
+        ------
+        InputError
+            If that source is not installed.
+        """
+        try:
+            return load_source(self.source_name)
+        except KeyError as exc:
+            raise InputError(f"{self.results_dir}: the results are of {exc.args[0]}; install it to report them") from None
+
+    def source_at_first_seed(self) -> DataSource:
+        """The latest run's data source rebuilt from its stored ``[dataset]`` table, at its first seed.
+
+        Raises
+        ------
+        InputError
+            If the table cannot be rebuilt (e.g. its rooms folder is gone).
+        """
+        cls = self.source
+        table = self.config.get("dataset", {})
+        seeds = table.get("seeds") or [0]
+        own = {k: v for k, v in table.items() if k in cls.keys}
+        return cls.from_table(own, self.results_dir, "the run's [dataset]").with_seed(int(seeds[0]))
 
     @property
     def ok_test(self) -> pd.DataFrame:
@@ -126,13 +137,30 @@ def load_report_data(results_dir: Path) -> ReportData:
         if column not in results:
             results[column] = None
     results = results.sort_values(["method", "params", "seed", "condition", "cell_key"], kind="stable")
-    rooms_rows = results["dataset_kind"].isna() | (results["dataset_kind"] == "rooms")
-    for column in _LATER_ZERO_COLUMNS:
-        results.loc[rooms_rows & results[column].isna(), column] = 0.0
+    _fill_axis_defaults(results)
     config: dict[str, Any] = {}
     if len(runs) and isinstance(runs["config_json"].iloc[-1], str):
         config = json.loads(runs["config_json"].iloc[-1])
     return ReportData(results_dir=Path(results_dir), results=results.reset_index(drop=True), runs=runs, config=config)
+
+
+def _fill_axis_defaults(results: pd.DataFrame) -> None:
+    """A row written before an axis's column existed holds NULL: its source's default value.
+
+    A row's source is its ``source`` column, else ``dataset_kind`` (databases before sources
+    were plugins), else the default source; only axes the source supports are filled.
+    """
+    legacy = results["dataset_kind"] if "dataset_kind" in results else pd.Series(None, index=results.index)
+    names = results["source"].fillna(legacy).fillna(DEFAULT_SOURCE)
+    for name in names.unique():
+        try:
+            axes = load_source(str(name)).axes
+        except KeyError:
+            continue
+        rows = names == name
+        for axis in axes:
+            column = AXES[axis].column
+            results.loc[rows & results[column].isna(), column] = AXES[axis].default
 
 
 def mean_ci(values: Any) -> tuple[float, float]:
@@ -275,7 +303,7 @@ def other_axes(data: ReportData, axis: str) -> dict[str, list[float]]:
     """
     r = data.results[data.results["condition"].str.startswith(f"robustness:{axis}=")]
     values = {a: sorted(set(r[c].dropna().astype(float))) for a, c in AXIS_COLUMNS.items() if a != axis}
-    return {a: v for a, v in values.items() if a in CORRUPTION_AXIS_NAMES or any(x != 0 for x in v)}
+    return {a: v for a, v in values.items() if a in CORRUPTION_AXES or any(x != 0 for x in v)}
 
 
 def clean_accuracy(data: ReportData, method: str, params: str) -> tuple[float, float]:

@@ -15,9 +15,11 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from gslbench.datasets.axes import CORRUPTION_AXES
+from gslbench.datasets.source import Gallery
+
 from gslbench.benchmark.report import paper_figures as paper
-from gslbench.benchmark.report.data import AXIS_LABELS, CORRUPTION_AXIS_NAMES
-from gslbench.datasets.characters import SPACE_HEIGHT_M, SPACE_WIDTH_M
+from gslbench.benchmark.report.data import AXIS_LABELS
 
 _DPI = 100
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "<", ">")
@@ -105,7 +107,7 @@ def robustness_figure(path: Path, frame: pd.DataFrame, colors: dict[str, str]) -
             ax.errorbar(g["x"] + dodge, g["accuracy_pct"], yerr=_err(g["accuracy_ci"]), marker="o", capsize=3,
                         color=colors.get(g["method"].iloc[0], "k"), label=variant)
         ax.set_xlabel(AXIS_LABELS[axis])
-        ax.set_title(f"test {'corruption' if axis in CORRUPTION_AXIS_NAMES else 'condition'}: {axis}")
+        ax.set_title(f"test {'corruption' if axis in CORRUPTION_AXES else 'condition'}: {axis}")
     panels[0].set_ylabel("accuracy on the test sets (%)")
     panels[0].set_ylim(0, 102)
     handles, labels = panels[0].get_legend_handles_labels()
@@ -181,26 +183,25 @@ def confusion_figure(path: Path, panels: list[tuple[str, list[str], np.ndarray]]
 
 
 @_styled
-def gallery_figure(path: Path, rooms: Sequence[str], rows: list[tuple[str, np.ndarray]]) -> None:
-    """Each room's 29 x 29 character, one row of images per (label, images[n_rooms, 29, 29]).
+def gallery_figure(path: Path, gallery: Gallery) -> None:
+    """A source's sample inputs: one row of images per label, one column per class.
 
-    Images span the problem space in metres (16 m x 12.7 m, §4), row 0 of an image being the
-    south edge, so it is drawn at the bottom (``origin="lower"``).
+    Rooms' characters span the problem space in metres (16 m x 12.7 m, §4), row 0 of an image
+    being the south edge, drawn at the bottom (the gallery's ``origin`` and ``extent``).
     """
-    n = len(rooms)
-    fig = _figure(1.3 * n + 1.4, 1.25 * len(rows) + 0.4)
-    axes = fig.subplots(len(rows), n, squeeze=False)
-    extent = (0.0, SPACE_WIDTH_M, 0.0, SPACE_HEIGHT_M)
-    for r, (label, images) in enumerate(rows):
-        for c, room in enumerate(rooms):
+    n = len(gallery.classes)
+    fig = _figure(1.3 * n + 1.4, 1.25 * len(gallery.rows) + 0.4)
+    axes = fig.subplots(len(gallery.rows), n, squeeze=False)
+    for r, (label, images) in enumerate(gallery.rows):
+        for c, name in enumerate(gallery.classes):
             ax = axes[r][c]
             ax.grid(False)
-            ax.imshow(images[c], cmap="gray_r", vmin=0, vmax=1, origin="lower", interpolation="nearest",
-                      extent=extent, aspect="equal")
+            ax.imshow(images[c], cmap="gray_r", vmin=0, vmax=1, origin=gallery.origin, interpolation="nearest",
+                      extent=gallery.extent, aspect="equal")
             ax.set_xticks([])
             ax.set_yticks([])
             if r == 0:
-                ax.set_title(room, fontsize=8)
+                ax.set_title(name, fontsize=8)
             if c == 0:
                 ax.set_ylabel(label, fontsize=7, rotation=0, ha="right", va="center")
     _save(fig, path)
@@ -266,18 +267,4 @@ def digits_figure(path: Path, rfnn: pd.DataFrame, others: pd.DataFrame, colors: 
     ax.set_ylim(max(0.0, float(np.floor(lows.min() / 5.0) * 5.0) - 5.0) if len(lows) else 0.0, 100.5)
     ax.set_title("Handwritten digits: RFNN vs the other image methods")
     fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=2, fontsize=8)
-    _save(fig, path)
-
-
-@_styled
-def digit_samples_figure(path: Path, images: np.ndarray, labels: Sequence[str]) -> None:
-    """One input image per class, as the methods see it (row 0 at the top, as the digit was written)."""
-    fig = _figure(1.0 * len(images) + 0.4, 1.4)
-    axes = fig.subplots(1, len(images), squeeze=False)[0]
-    for ax, image, label in zip(axes, images, labels):
-        ax.grid(False)
-        ax.imshow(image, cmap="gray_r", vmin=0, vmax=1, interpolation="nearest")
-        ax.set_xticks([])
-        ax.set_yticks([])
-        ax.set_title(label, fontsize=8)
     _save(fig, path)

@@ -6,13 +6,13 @@ A section's markdown starts with its ``## Title`` line and writes its own figure
 
 from __future__ import annotations
 
-import json
 import math
 from typing import Iterable
 
 import pandas as pd
 
-from gslbench.benchmark.report import paper_figures as paper
+from gslbench.datasets.axes import AXES
+
 from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report import figures as figs
 from gslbench.benchmark.report import tables as tables
@@ -42,9 +42,7 @@ def headline(ctx: ReportContext) -> str:
             each = " · ".join(f"{r['variant']} {pct(r['accuracy_pct'], r['accuracy_ci'])} %"
                               for _, r in ctx.best.iterrows())
             lines.append(f"- **Best of each method:** {each}.")
-        sentence = tables.paper_sentence(ctx.table) if ctx.data.kind == "rooms" else None  # the paper's rooms only
-        if sentence:
-            lines.append(f"- **Paper:** {sentence}; see [Paper vs measured](#paper-vs-measured).")
+        lines += [line for line in (extra(ctx) for extra in ctx.headline_lines) if line]
     if problems:
         lines.append(f"- **Problems:** {problems}; see [Missing / failed](#missing--failed).")
     return "\n".join(lines)
@@ -86,18 +84,10 @@ def summary(ctx: ReportContext) -> str | None:
         return None
     t = ctx.data.ok_test
     sizes = f"{_vals(t['n_train'])} training and {_vals(t['n_test'])} test sets"
-    if ctx.data.kind == "digits":
-        main = (f"The main result (condition `test`): scikit-learn's handwritten digits ({sizes}, i.e. images, "
-                "per seed; see [Open study: handwritten digits](#open-study-handwritten-digits)).")
-    else:
-        setting = []
-        for split in ("train", "test"):
-            s, r, c = (_vals(t[f"{split}_{a}"]) for a in ("sonar", "rotation_deg", "translation"))
-            setting.append(f"C_s = {s}, C_r = {r}°, C_t = {c}")
-        main = f"The main result (condition `test`): trained at {setting[0]}, tested at {setting[1]} ({sizes} per seed)."
-        if t["unknown_rooms"].notna().any():
-            main += (" Rooms withheld from training (see [Open study: unknown room](#open-study-unknown-room)) are "
-                     "left out of the accuracy: it is over the test sets of trained rooms.")
+    source = ctx.data.source
+    columns = [*source.columns, *(AXES[a].column for a in source.axes), "unknown_rooms"]
+    values = {c: sorted(set(t[c].dropna())) for c in columns if c in t}
+    main = source.describe_setting(ctx.data.config.get("dataset", {}), values, sizes)
     return "\n".join([
         "## Summary", "",
         main,
@@ -116,53 +106,6 @@ def _vals(values: Iterable[float]) -> str:
     return " / ".join(fmt_value(v) for v in distinct) if distinct else "n/a"
 
 
-def paper_vs_measured(ctx: ReportContext) -> str | None:
-    """Section 2: the paper's figures beside ours, and why they differ (the paper's rooms only)."""
-    if ctx.table.empty or ctx.data.kind != "rooms":
-        return None
-    return "\n".join([
-        "## Paper vs measured", "",
-        f"The paper reports one run on {paper.PAPER_TEST_SETS} test sets (96.67 % = 174/180, 98.89 % = 178/180: "
-        "one test set is 0.56 points); we report the mean ± 95 % CI over seeds. Differences are measured − paper, "
-        "in percentage points.", "",
-        tables.markdown(tables.paper_comparison(ctx.table)), "",
-        "### Why our figures differ", "",
-        why_differ(ctx),
-    ])
-
-
-def why_differ(ctx: ReportContext) -> str:
-    """A short paragraph, computed from the data where possible, on where the gap to the paper comes from."""
-    parts = ["The paper's ten rooms, its simulator [19-23] and its training schedules are not published in full: "
-             "gslbench re-creates them (DESIGN.md), so its room characters are not the paper's."]
-    rfnn = ctx.table[ctx.table["method"] == "rfnn"]
-    if len(rfnn) and rfnn["accuracy_ci"].notna().any():
-        lo, hi = rfnn["accuracy_ci"].min(), rfnn["accuracy_ci"].max()
-        parts.append(f"Over seeds, the RFNN variants' 95 % CIs are ±{lo:.2f} to ±{hi:.2f} points wide, while the "
-                     f"paper's whole spread over 1-4 features ({paper.RFNN_FLOOR_PCT:.2f}-{paper.RFNN_BEST_PCT:.2f} %) "
-                     "is 4 test sets of one run.")
-    if len(ctx.costs):
-        parts.append(f"Corruption one axis at a time (robustness curves, mean of each method's best variant): "
-                     f"{costliest(ctx)}.")
-    best_rfnn = ctx.best[ctx.best["method"] == "rfnn"]
-    if len(best_rfnn):
-        b = best_rfnn.iloc[0]
-        clean, _ = rd.clean_accuracy(ctx.data, b["method"], b["params"])
-        gap = paper.RFNN_BEST_PCT - b["accuracy_pct"]
-        if not math.isnan(clean):
-            text = (f"Without any test corruption {b['variant']} reaches {clean:.2f} % (test condition: "
-                    f"{b['accuracy_pct']:.2f} %, paper's best {paper.RFNN_BEST_PCT:.2f} %)")
-            if gap > 0 and clean <= b["accuracy_pct"]:
-                text += ": the test corruption explains none of the gap to the paper"
-            elif gap > 0:
-                text += (f": the test corruption accounts for {clean - b['accuracy_pct']:.2f} of the "
-                         f"{gap:.2f} points between us and the paper")
-                if clean < paper.RFNN_BEST_PCT:
-                    text += "; the rest lies in the characters, rooms or training, not in the test noise"
-            parts.append(text + ".")
-    return " ".join(parts)
-
-
 def costliest(ctx: ReportContext) -> str:
     """Which corruption axis costs most, with every axis's cost, as one phrase (from :attr:`ctx.costs`)."""
     costs = ctx.costs
@@ -174,32 +117,6 @@ def costliest(ctx: ReportContext) -> str:
         items = [f"{r['axis']} {signed(-r['drop_max'])} points from {fmt_value(r['x0'])} to {fmt_value(r['x_max'])}"
                  for _, r in costs.iterrows()]
     return f"**{costs['axis'].iloc[0]} costs most**; raising one axis at a time changes accuracy by " + "; ".join(items)
-
-
-def figure12(ctx: ReportContext) -> str | None:
-    """Section 3: misclassification vs RFNN features, with error bars (the paper's figure 12; rooms only)."""
-    if ctx.data.kind != "rooms":
-        return None
-    rfnn = ctx.table[ctx.table["method"] == "rfnn"]
-    rows = []
-    for _, r in rfnn.iterrows():
-        params = json.loads(r["params"])
-        features = rd.effective_params("rfnn", r["params"]).get("features")
-        if isinstance(features, list) and len(features) == 1:  # one region (the paper's architecture, §4)
-            features = features[0]
-        if isinstance(features, int) and not isinstance(features, bool):
-            rest = {k: v for k, v in params.items() if k != "features"}
-            rows.append({"features": features, "misclass_pct": r["misclass_pct"], "accuracy_ci": r["accuracy_ci"],
-                         "series": " ".join(["rfnn", *(f"{k}={json.dumps(v)}" for k, v in sorted(rest.items()))])})
-    if not rows:
-        return None
-    frame = pd.DataFrame(rows)
-    caption = (f"Misclassification rate (100 − accuracy, %) of the RFNN on the test sets vs its number of features "
-               f"(paper figure 12, §5): mean over seeds, bars 95 % CI (none: one seed). Dashed: the paper's bound "
-               f"(every architecture below {100 - paper.RFNN_FLOOR_PCT:.2f} %); star: the paper's best "
-               f"({paper.RFNN_BEST_FEATURES} features, {100 - paper.RFNN_BEST_PCT:.2f} %).")
-    image = ctx.figure("fig12_misclassification_vs_features.png", caption, lambda p: figs.figure12(p, frame))
-    return "\n".join(["## Figure 12 equivalent: misclassification vs RFNN features", "", image])
 
 
 def robustness(ctx: ReportContext) -> str | None:
@@ -253,7 +170,7 @@ def cost(ctx: ReportContext) -> str | None:
 
 def confusion(ctx: ReportContext) -> str | None:
     """Section 6: confusion matrices of the best variant of each method, and the most confused rooms (or digits)."""
-    what = "digit" if ctx.data.kind == "digits" else "room"
+    what = ctx.data.source.class_noun
     panels, rows = [], []
     for _, b in ctx.best.iterrows():
         got = rd.confusion(ctx.data, b["method"], b["params"])

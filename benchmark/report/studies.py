@@ -2,8 +2,10 @@
 
 - *Disorientation* (§1, §5.3): trained as usual, tested with a wrong initial heading belief;
 - *Furniture moved or removed* (§5.3): test sets of the same rooms with obstacles displaced or gone;
-- *Unknown room* (§5.3): a room never trained on must come out as unknown, not as a lookalike;
-- *Handwritten digits* (§5.2): the RFNN beside the LeNet-style network on real handwriting.
+- *Unknown room* (§5.3): a room never trained on must come out as unknown, not as a lookalike.
+
+(The §5.2 comparison on handwritten digits names the paper's methods, so it lives in
+:mod:`gslbench.benchmark.report.paper`.)
 
 Each section is left out when its rows are absent; each states its finding in words, computed
 from the data.
@@ -13,24 +15,17 @@ from __future__ import annotations
 
 import json
 import math
-import re
 
 import pandas as pd
+
+from gslbench.datasets.axes import AXES
 
 from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report import figures as figs
 from gslbench.benchmark.report import open_set as open_set
 from gslbench.benchmark.report import tables as tables
-from gslbench.datasets.digits.images import DIGIT_NAMES, digit_split
 from gslbench.benchmark.report.context import ReportContext, fmt_value
 from gslbench.benchmark.report.tables import pct, signed
-
-#: the unit written after an axis value
-UNITS = {"start_heading_error_deg": "°", "furniture_shift_m": " m", "furniture_remove": ""}
-#: how the finding names an axis
-AXIS_WORDS = {"start_heading_error_deg": "initial heading error",
-              "furniture_shift_m": "furniture moved by up to",
-              "furniture_remove": "probability of removing each obstacle"}
 
 
 def _percent(fraction: float) -> str:
@@ -46,7 +41,7 @@ def _chance_pct(ctx: ReportContext) -> float:
 def _axis_findings(ctx: ReportContext, axis: str, curves: pd.DataFrame) -> list[str]:
     """The finding on one axis (a sentence) and its table (every variant, every tested value)."""
     c = curves[curves["axis"] == axis]
-    x0, x1, unit = c["x"].min(), c["x"].max(), UNITS[axis]
+    x0, x1, unit, words = c["x"].min(), c["x"].max(), AXES[axis].unit, AXES[axis].words
     ends = []
     for variant, g in c.groupby("variant", sort=False):
         g = g.sort_values("x")
@@ -55,7 +50,7 @@ def _axis_findings(ctx: ReportContext, axis: str, curves: pd.DataFrame) -> list[
     least = max(ends, key=lambda e: (e[2] - e[1], e[2]))
     chance = _chance_pct(ctx)
     each = "; ".join(f"{v} {a:.1f} → {b:.1f} % ({signed(b - a, 1)})" for v, a, b in ends)
-    sentence = (f"**{AXIS_WORDS[axis].capitalize()} {fmt_value(x0)}{unit} → {fmt_value(x1)}{unit}** "
+    sentence = (f"**{words.capitalize()} {fmt_value(x0)}{unit} → {fmt_value(x1)}{unit}** "
                 f"(accuracy on the test sets, mean over seeds): {each}. Most accurate at {fmt_value(x1)}{unit}: "
                 f"**{top[0]}** ({top[2]:.1f} %); smallest loss: **{least[0]}** ({signed(least[2] - least[1], 1)} points)"
                 + (f"; chance is {chance:.0f} %." if not math.isnan(chance) else "."))
@@ -63,7 +58,7 @@ def _axis_findings(ctx: ReportContext, axis: str, curves: pd.DataFrame) -> list[
     wide = wide.pivot_table(index="variant", columns="x", values="cell", aggfunc="first", sort=False)
     wide.columns = [f"{fmt_value(x)}{unit}" for x in wide.columns]
     wide = wide.reset_index().rename(columns={"variant": "Variant"}).fillna("—")
-    return [sentence, "", f"Accuracy % (mean ± 95 % CI) at each {AXIS_WORDS[axis]}:", "", tables.markdown(wide)]
+    return [sentence, "", f"Accuracy % (mean ± 95 % CI) at each {words}:", "", tables.markdown(wide)]
 
 
 def _axis_study(ctx: ReportContext, axes: tuple[str, ...], title: str, intro: str) -> str | None:
@@ -147,80 +142,4 @@ def unknown_room(ctx: ReportContext) -> str | None:
     return "\n".join(lines)
 
 
-def _rfnn_features(ctx: ReportContext) -> pd.DataFrame:
-    """The RFNN variants by feature count: ``features, accuracy_pct, accuracy_ci, series``."""
-    rows = []
-    for _, r in ctx.table[ctx.table["method"] == "rfnn"].iterrows():
-        features = rd.effective_params("rfnn", r["params"]).get("features")
-        if isinstance(features, list) and len(features) == 1:
-            features = features[0]
-        if isinstance(features, int) and not isinstance(features, bool):
-            series = re.sub(r"\s*features=\S+", "", r["variant"])  # the variant's label without its feature count
-            rows.append({"features": features, "accuracy_pct": r["accuracy_pct"], "accuracy_ci": r["accuracy_ci"],
-                         "series": series})
-    return pd.DataFrame(rows, columns=["features", "accuracy_pct", "accuracy_ci", "series"])
 
-
-def _paired(ctx: ReportContext, a: pd.Series, b: pd.Series) -> tuple[float, float, int]:
-    """Mean and 95 % CI of accuracy(a) - accuracy(b) in points over the seeds both ran (the same split)."""
-    t = ctx.data.ok_test
-    acc = [t[(t["method"] == v["method"]) & (t["params"] == v["params"])].set_index("seed")["accuracy"] for v in (a, b)]
-    both = acc[0].index.intersection(acc[1].index)
-    diff = 100.0 * (acc[0][both].astype(float) - acc[1][both].astype(float))
-    return (*rd.mean_ci(diff), len(both))
-
-
-def _digits_finding(ctx: ReportContext) -> str:
-    best = {m: g.iloc[0] for m, g in ctx.ranked.groupby("method", sort=False)}
-    if "rfnn" not in best:
-        return "No RFNN variant has a result, so the question stays open."
-    rfnn = best["rfnn"]
-    parts = [f"Best RFNN: **{rfnn['variant']}**, {pct(rfnn['accuracy_pct'], rfnn['accuracy_ci'])} % with "
-             f"{tables.count(rfnn['connections_min'], rfnn['connections_max'])} connections"]
-    for method, other in sorted(best.items(), key=lambda kv: kv[0] != "cnn"):  # the LeNet-style network first
-        if method == "rfnn":
-            continue
-        diff, ci, n = _paired(ctx, rfnn, other)
-        if math.isnan(ci):
-            verdict = "one seed: no CI"
-        elif abs(diff) <= ci:
-            verdict = "the paired 95 % CI includes 0: no clear difference"
-        else:
-            verdict = f"the paired 95 % CI excludes 0: {'RFNN' if diff > 0 else method} is better"
-        parts.append(f"{other['variant']} {pct(other['accuracy_pct'], other['accuracy_ci'])} % with "
-                     f"{tables.count(other['connections_min'], other['connections_max'])} connections: RFNN "
-                     f"{signed(diff)} ± {'n/a' if math.isnan(ci) else f'{ci:.2f}'} points over {n} paired seeds "
-                     f"({verdict})")
-    return "**Finding:** " + "; ".join(parts) + "."
-
-
-def digits(ctx: ReportContext) -> str | None:
-    """Open study: RFNN with 1-4 features vs the CNN and MLP on real handwritten digits (§5.2)."""
-    if ctx.data.kind != "digits" or ctx.table.empty:
-        return None
-    dataset = ctx.data.config.get("dataset", {})
-    binary = bool(dataset.get("digits_binary", True))
-    t = ctx.data.ok_test
-    lines = ["## Open study: handwritten digits", "",
-             "§5.2 asks whether the RFNN \"can perform as well as the OCR network on the same handwritten data\" and "
-             "leaves it to future research. The data: scikit-learn's bundled handwritten digits (1797 images of "
-             "8 × 8, each pixel a 0-16 count of a 4 × 4 block of a 32 × 32 bitmap), "
-             + ("binarized at ≥ 8, as the OCR network of §5.2 reads binary images" if binary
-                else "counts scaled to [0, 1]")
-             + f"; per seed a stratified split into {tables.count(t['n_train'].min(), t['n_train'].max())} training "
-             f"and {tables.count(t['n_test'].min(), t['n_test'].max())} test images. The images are the input: no "
-             "gross shifting or digitization (preprocessing time 0). The LeNet-style `cnn` stands for LeCun's OCR "
-             "network; every method runs with the parameters the config gives for 8 × 8 input.",
-             "", _digits_finding(ctx)]
-    rfnn = _rfnn_features(ctx)
-    others = ctx.best[ctx.best["method"] != "rfnn"]
-    caption = ("Accuracy on the test digits vs the RFNN's number of features (points, bars 95 % CI over seeds) and "
-               "the best variant of each other image method (lines, bands 95 % CI).")
-    lines += ["", ctx.figure("digits_accuracy.png", caption, lambda p: figs.digits_figure(p, rfnn, others, ctx.colors))]
-    seeds = sorted(set(int(s) for s in t["seed"]))
-    x, y, _, _ = digit_split(seeds[0], binary, float(dataset.get("digits_test_fraction", 0.5)))
-    samples = [x[list(y).index(d)] for d in range(len(DIGIT_NAMES))]
-    caption = f"The first training image of each digit (seed {seeds[0]}) as the methods see it."
-    lines += ["", ctx.figure("digit_samples.png", caption,
-                             lambda p: figs.digit_samples_figure(p, samples, DIGIT_NAMES))]
-    return "\n".join(lines)

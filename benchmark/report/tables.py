@@ -8,8 +8,7 @@ from typing import Any
 
 import pandas as pd
 
-from gslbench.benchmark.report import paper_figures as paper
-from gslbench.benchmark.report.data import ReportData, effective_params
+from gslbench.benchmark.report.data import ReportData
 
 MINUS = "\N{MINUS SIGN}"
 
@@ -71,109 +70,6 @@ def summary_markdown(table: pd.DataFrame) -> str:
         "Prediction ms/set": table["predict_ms"].map(num),
     })
     return markdown(out)
-
-
-# ---------------------------------------------------------------------------- paper vs measured
-def _params(row: pd.Series) -> dict[str, Any]:
-    return effective_params(row["method"], row["params"])
-
-
-def _pick(table: pd.DataFrame, method: str, **want: Any) -> pd.Series | None:
-    """The most accurate variant of ``method`` whose params contain ``want``."""
-    rows = [r for _, r in table[table["method"] == method].iterrows()
-            if all(_params(r).get(k) in (v, [v]) for k, v in want.items())]  # [v]: a one-region RFNN
-    return max(rows, key=lambda r: r["accuracy_pct"]) if rows else None
-
-
-def _measured(row: pd.Series | None) -> str:
-    return "not run" if row is None else f"{row['variant']}: {pct(row['accuracy_pct'], row['accuracy_ci'])} %"
-
-
-def _vs_point(row: pd.Series | None, value: float) -> str:
-    if row is None:
-        return "—"
-    diff = row["accuracy_pct"] - value
-    if math.isnan(row["accuracy_ci"]):
-        return f"{signed(diff)} points (one seed: no CI)"
-    where = "inside" if abs(diff) <= row["accuracy_ci"] else "outside"
-    return f"{signed(diff)} points (paper value {where} our 95 % CI)"
-
-
-def _vs_floor(row: pd.Series | None) -> str:
-    if row is None:
-        return "—"
-    diff = row["accuracy_pct"] - paper.RFNN_FLOOR_PCT
-    return f"{signed(diff)} points: {'above' if diff > 0 else 'below'} the paper's floor"
-
-
-def _size(row: pd.Series | None) -> str:
-    if row is None:
-        return "not run"
-    return f"{row['variant']}: {count(row['connections_min'], row['connections_max'])}"
-
-
-def _vs_size(row: pd.Series | None, value: int) -> str:
-    if row is None or pd.isna(row["connections_max"]):
-        return "—"
-    n = row["connections_max"]
-    return f"{signed(n - value, 0)} connections ({n / value:.2f} × the paper's)"
-
-
-def paper_comparison(table: pd.DataFrame) -> pd.DataFrame:
-    """The paper's figures beside ours, the difference stated plainly (columns Claim, Paper, Measured, Difference)."""
-    rows: list[tuple[str, str, str, str]] = []
-    for k in paper.RFNN_FEATURES:
-        r = _pick(table, "rfnn", features=k)
-        if k == paper.RFNN_BEST_FEATURES:
-            rows.append((f"RFNN {k} features, best architecture (§5)", f"{paper.RFNN_BEST_PCT:.2f} %",
-                         _measured(r), _vs_point(r, paper.RFNN_BEST_PCT)))
-        else:
-            rows.append((f"RFNN {k} feature{'s' if k > 1 else ''} (§5)", f"better than {paper.RFNN_FLOOR_PCT:.2f} %",
-                         _measured(r), _vs_floor(r)))
-    rfnn = table[table["method"] == "rfnn"]
-    if len(rfnn):
-        best = rfnn.loc[rfnn["accuracy_pct"].idxmax()]
-        rows.append(("Best RFNN architecture (§5)", f"{paper.RFNN_BEST_FEATURES} features", best["variant"],
-                     "same" if _params(best).get("features") in (paper.RFNN_BEST_FEATURES, [paper.RFNN_BEST_FEATURES])
-                     else "different"))
-    koh = _pick(table, "kohonen", fine_shift=True, prune_dormant=True)  # [23]: both, §5.1
-    if koh is None:
-        koh = _pick(table, "kohonen", fine_shift=True)
-    rows.append(("Kohonen with fine shifting (§5.1; [23] also pruned dormant nodes)", f"{paper.KOHONEN_PCT:.2f} %",
-                 _measured(koh), _vs_point(koh, paper.KOHONEN_PCT)))
-    best_rfnn = _pick(table, "rfnn")
-    if best_rfnn is not None and koh is not None:
-        gap = best_rfnn["accuracy_pct"] - koh["accuracy_pct"]
-        rows.append(("Best RFNN vs Kohonen with fine shifting (§5.1)", "equal (98.89 % each)",
-                     f"{best_rfnn['accuracy_pct']:.2f} % vs {koh['accuracy_pct']:.2f} %", f"RFNN {signed(gap)} points"))
-        ratio = koh["prepare_ms"] / best_rfnn["prepare_ms"] if best_rfnn["prepare_ms"] > 0 else math.nan
-        rows.append(("Preprocessing per test set, RFNN vs Kohonen with fine shifting (§5.1)",
-                     "RFNN needs significantly less",
-                     f"{num(best_rfnn['prepare_ms'])} ms vs {num(koh['prepare_ms'])} ms",
-                     "n/a" if math.isnan(ratio) else f"Kohonen takes {ratio:.1f} × as long"))
-    rfnn4 = _pick(table, "rfnn", features=4)
-    rows.append(("RFNN 4 features: connections (§5.2)",
-                 f"{paper.RFNN4_CONNECTIONS:,} ({paper.RFNN4_INPUT_TO_HIDDEN} + {paper.RFNN4_FEM_TO_OUTPUT:,})",
-                 _size(rfnn4), _vs_size(rfnn4, paper.RFNN4_CONNECTIONS)))
-    cnn = _pick(table, "cnn")
-    rows.append(("OCR network (Säckinger [34]): connections (§5.2); ours: the cnn method",
-                 f"more than {paper.OCR_CONNECTIONS:,} ({paper.OCR_HIDDEN:,} + {paper.OCR_OUTPUT:,})",
-                 _size(cnn), _vs_size(cnn, paper.OCR_CONNECTIONS)))
-    if rfnn4 is not None and cnn is not None and pd.notna(rfnn4["connections_max"]) \
-            and pd.notna(cnn["connections_max"]):
-        rows.append(("OCR network / RFNN 4 features, size ratio (§5.2)",
-                     f"{paper.OCR_CONNECTIONS / paper.RFNN4_CONNECTIONS:.2f} ×",
-                     f"{cnn['connections_max'] / rfnn4['connections_max']:.2f} ×", "—"))
-    return pd.DataFrame(rows, columns=["Claim (paper section)", "Paper", "Measured", "Difference"])
-
-
-def paper_sentence(table: pd.DataFrame) -> str | None:
-    """One plain sentence on the paper's headline RFNN figure, e.g. for the report's headline."""
-    r = _pick(table, "rfnn", features=paper.RFNN_BEST_FEATURES)
-    if r is None:
-        return None
-    return (f"RFNN {paper.RFNN_BEST_FEATURES} features: paper {paper.RFNN_BEST_PCT:.2f} %, measured "
-            f"{pct(r['accuracy_pct'], r['accuracy_ci'])} % ({signed(r['accuracy_pct'] - paper.RFNN_BEST_PCT)} points)")
 
 
 # ---------------------------------------------------------------------------- missing / failed

@@ -3,8 +3,10 @@
 The report reads ``DIR/results.sqlite`` and writes ``DIR/report.md`` (or ``--out``) and its
 figures into ``DIR/figures/``. It is a list of section functions, :data:`SECTIONS`, each
 ``(ctx) -> markdown | None``: a section returns ``None`` (and is left out) when the data for it are
-absent, so that new studies add a function to the list. The output depends on the database
-only: the same database gives the same markdown and the same PNG bytes.
+absent, so that new studies add a function to the list. The seed paper's own sections
+(:mod:`gslbench.benchmark.report.paper`) join them only when the run's ``[report]`` table asks.
+The output depends on the database only: the same database gives the same markdown and the
+same PNG bytes.
 """
 
 from __future__ import annotations
@@ -12,33 +14,36 @@ from __future__ import annotations
 import os
 import re
 from pathlib import Path
-from typing import Callable
-
+from gslbench.benchmark.report import paper as paper
 from gslbench.benchmark.report import sections as sections
 from gslbench.benchmark.report import studies as studies
-from gslbench.benchmark.report.context import ReportContext
+from gslbench.benchmark.report.context import ReportContext, Section
 from gslbench.benchmark.report.data import load_report_data
-from gslbench.benchmark.report.gallery import room_characters
+from gslbench.benchmark.report.gallery import samples
 
-Section = Callable[[ReportContext], "str | None"]
-
-#: The report's sections, in order.
+#: The report's sections, in order (the paper's join after the summary and after the studies).
 SECTIONS: list[Section] = [
     sections.headline,
     sections.summary,
-    sections.paper_vs_measured,
-    sections.figure12,
     sections.robustness,
     studies.disorientation,
     studies.furniture,
     studies.unknown_room,
-    studies.digits,
     sections.cost,
     sections.confusion,
-    room_characters,
+    samples,
     sections.missing_failed,
     sections.run_facts,
 ]
+
+
+def report_sections(options: dict) -> tuple[list[Section], list[Section]]:
+    """The sections of a run whose ``[report]`` table is ``options``, and its extra headline lines."""
+    headline, early, late = paper.sections_for(options)
+    after_summary = SECTIONS.index(sections.summary) + 1
+    before_cost = SECTIONS.index(sections.cost)
+    return (SECTIONS[:after_summary] + early + SECTIONS[after_summary:before_cost] + late + SECTIONS[before_cost:],
+            headline)
 
 
 def anchor(title: str) -> str:
@@ -50,7 +55,8 @@ def render(ctx: ReportContext, name: str) -> str:
     """The whole report: title (the config's, else ``name``), description, contents, then every section with data."""
     title = ctx.data.config.get("title") or name
     description = ctx.data.config.get("description") or ""
-    parts = [text.strip() for text in (section(ctx) for section in SECTIONS) if text]
+    chosen, ctx.headline_lines = report_sections(ctx.data.config.get("report", {}))
+    parts = [text.strip() for text in (section(ctx) for section in chosen) if text]
     headings = [p.splitlines()[0].removeprefix("## ") for p in parts]
     contents = " · ".join(f"[{h}](#{anchor(h)})" for h in headings)
     head = [f"# gslbench report: {title}", *([description] if description else []), f"Contents: {contents}"]

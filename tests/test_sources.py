@@ -1,0 +1,135 @@
+"""Data sources as plugins: the registry, stable cell keys, a third-party source through the
+whole harness, the robustness-axis registry, and no branch on a source's or method's name."""
+
+from __future__ import annotations
+
+import ast
+import re
+import sqlite3
+from importlib.metadata import EntryPoint
+from pathlib import Path
+
+import pytest
+
+import gslbench.datasets.source as source_module
+from gslbench.benchmark.cli.main import main
+from gslbench.benchmark.harness.config import load_config
+from gslbench.benchmark.harness.matrix import expand
+from gslbench.benchmark.harness.schema import RESULT_COLUMNS
+from gslbench.benchmark.report.writer import write_report
+from gslbench.datasets.axes import AXES
+from gslbench.datasets.source import load_source, source_entry_points, sources_supporting
+from gslbench.methods.base import method_entry_points
+from report_fixture import build_fixture, fixture_config
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = ROOT / "benchmark" / "configs"
+
+#: (config, cell index) -> (variant, seed, cell key), as main computed them before data sources
+#: were plugins: the committed reports' cells (and so their derived seeds and results) must not move
+PINNED = {
+    ("paper", 0): ("rfnn features=1", 0, "976e727e6850c0b0"),
+    ("paper", 1): ("rfnn features=2", 0, "f361c15d81b123da"),
+    ("paper", -1): ("cnn", 4, "5fc640dc5f335bf0"),
+    ("digits", 0): ("rfnn 3x3 features=1", 0, "ce165f1ded163667"),
+    ("digits", 1): ("rfnn 3x3 features=2", 0, "e305bdcdce87f943"),
+    ("digits", -1): ("mlp", 4, "50abbe65223fa9d7"),
+    ("unknown_room", 0): ("rfnn", 0, "1959fd6aeea42918"),
+    ("unknown_room", 1): ("kohonen", 0, "b687c0002e735311"),
+    ("unknown_room", -1): ("driftmatch", 4, "dcd65faf3d3d23b1"),
+}
+
+
+@pytest.mark.parametrize("name", ["paper", "digits", "unknown_room"])
+def test_cell_keys_of_the_shipped_configs_are_pinned(name):
+    cells = expand(load_config(CONFIGS / f"{name}.toml"))
+    for (config, index), (variant, seed, key) in PINNED.items():
+        if config == name:
+            assert (cells[index].variant, cells[index].seed, cells[index].key) == (variant, seed, key)
+
+
+def test_built_in_sources_are_registered_like_methods():
+    assert {"rooms", "digits"} <= set(source_entry_points())
+    assert load_source("rooms").name == "rooms" and load_source("digits").given_images
+    with pytest.raises(KeyError, match="unknown data source 'faces'; registered sources: "):
+        load_source("faces")
+    assert sources_supporting("sonar") == ["rooms"] and "digits" not in sources_supporting("furniture_remove")
+
+
+def test_schema_has_every_axis_column_and_every_source_column():
+    for axis in AXES.values():
+        assert RESULT_COLUMNS[axis.column] == "REAL"
+    for name in source_entry_points():
+        assert set(load_source(name).columns) <= set(RESULT_COLUMNS)
+    assert "source" in RESULT_COLUMNS and "dataset_kind" not in RESULT_COLUMNS
+
+
+@pytest.fixture
+def bars_registered(monkeypatch):
+    """Register the test's third-party source ``bars`` (tests/toy_source.py) beside the built-ins."""
+    eps = dict(source_entry_points())
+    eps["bars"] = EntryPoint(name="bars", value="toy_source:BarsSource", group=source_module.ENTRY_POINT_GROUP)
+    monkeypatch.setattr(source_module, "source_entry_points", lambda: dict(sorted(eps.items())))
+
+
+def test_a_third_party_source_runs_through_the_harness_untouched(tmp_path, bars_registered):
+    config = tmp_path / "bars.toml"
+    config.write_text('[dataset]\nsource = "bars"\nper_class = 5\nseeds = [0, 1]\n'
+                      '[[method]]\nname = "nearest-centroid"\n[[method]]\nname = "kohonen"\n')
+    out = tmp_path / "out"
+    assert main(["run", str(config), "--out", str(out), "--quiet"]) == 0
+    with sqlite3.connect(out / "results.sqlite") as con:
+        rows = con.execute("SELECT method, status, source, n_train, accuracy, error FROM results ORDER BY method, seed").fetchall()
+    assert [(m, s, src, n) for m, s, src, n, _, _ in rows] == [
+        ("kohonen", "skipped", "bars", None), ("kohonen", "skipped", "bars", None),
+        ("nearest-centroid", "ok", "bars", 15), ("nearest-centroid", "ok", "bars", 15)]
+    assert "not an image method" in rows[0][5]
+    assert all(acc > 0.9 for _, status, _, _, acc, _ in rows if status == "ok")  # three bars: chance is 1/3
+    report = (out / "report.md").read_text()
+    assert "Toy bars (15 training and 15 test sets per seed, noise 0.05)." in report
+    assert "## Bar samples" in report and (out / "figures" / "bar_samples.png").stat().st_size > 0
+    assert "row = true bar" in report
+
+
+def test_a_third_party_source_key_and_a_robustness_axis_it_lacks_are_refused(tmp_path, bars_registered, capsys):
+    config = tmp_path / "bad.toml"
+    config.write_text('[dataset]\nsource = "bars"\ntrain_per_room = 3\n[[method]]\nname = "mlp"\n')
+    assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert '[dataset].train_per_room: not a key of source = "bars"; it applies to source = "rooms"' in err
+    config.write_text('[dataset]\nsource = "bars"\n[[method]]\nname = "mlp"\n[robustness]\nsonar = [0.1]\n')
+    assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 2
+    assert 'source = "bars" has no test corruption to vary' in capsys.readouterr().err
+
+
+def test_paper_sections_only_when_the_config_asks(tmp_path):
+    config = fixture_config()
+    del config["report"]
+    out = tmp_path / "plain"
+    build_fixture(out, config=config)
+    text = write_report(out).read_text()
+    headings = re.findall(r"^## (.+)$", text, flags=re.M)
+    assert "Paper vs measured" not in headings and not any(h.startswith("Figure 12") for h in headings)
+    assert "**Paper:**" not in text and "Summary" in headings and "Robustness" in headings
+
+
+def _names_compared(path: Path, names: set[str]) -> list[str]:
+    """``file:line`` of every comparison of a value with one of ``names`` (``==``, ``!=``, ``in``)."""
+    hits = []
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Compare):
+            for operand in (node.left, *node.comparators):
+                if isinstance(operand, ast.Constant) and operand.value in names:
+                    hits.append(f"{path.relative_to(ROOT)}:{node.lineno} compares with {operand.value!r}")
+    return hits
+
+
+def test_the_harness_and_report_never_branch_on_a_source_or_method_name():
+    """Only the paper's own report module may name the paper's methods (§5 claims are about them)."""
+    names = set(source_entry_points()) | set(method_entry_points())
+    allowed = {ROOT / "benchmark" / "report" / "paper.py"}
+    files = [p for p in (ROOT / "benchmark").rglob("*.py") if p not in allowed]
+    assert len(files) > 30
+    hits = [hit for p in files for hit in _names_compared(p, names)]
+    assert hits == []
+    assert not [p for p in files if "kind ==" in p.read_text()]
