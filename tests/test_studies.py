@@ -203,6 +203,7 @@ def _acc(rows: list[dict], condition: str, methods: tuple[str, ...]) -> float:
 IMAGE_METHODS = ("rfnn", "mlp", "cnn")
 
 
+@pytest.mark.slow
 def test_disorientation_config_reduced(tmp_path):
     reductions = [*ROOMS_REDUCTIONS, ("seeds = [0, 1, 2]", "seeds = [0]"),
                   ("start_heading_error_deg = [0, 10, 20, 45, 90, 180]", "start_heading_error_deg = [0, 180]"),
@@ -222,6 +223,7 @@ def test_disorientation_config_reduced(tmp_path):
     assert "**Initial heading error 0° → 180°**" in section and "| 180°" in section
 
 
+@pytest.mark.slow
 def test_furniture_config_reduced(tmp_path):
     reductions = [*ROOMS_REDUCTIONS, ("seeds = [0, 1, 2]", "seeds = [0]"),
                   ("furniture_shift_m = [0.0, 0.25, 0.5, 1.0, 2.0]", "furniture_shift_m = [2.0]"),
@@ -243,6 +245,7 @@ def test_furniture_config_reduced(tmp_path):
     assert "**Probability of removing each obstacle 0 → 1**" in section
 
 
+@pytest.mark.slow
 def test_unknown_room_config_reduced(tmp_path):
     reductions = [*ROOMS_REDUCTIONS, ("seeds = [0, 1, 2, 3, 4]", "seeds = [0, 1]"),
                   ('name = "driftmatch"\n', 'name = "driftmatch"\nparams = {rotation_step_deg = 15.0}\n')]
@@ -277,6 +280,7 @@ def test_unknown_room_config_reduced(tmp_path):
     assert (out / "figures" / "unknown_room.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_digits_config_reduced(tmp_path):
     reductions = [("seeds = [0, 1, 2, 3, 4]", "seeds = [0]"), ("digits_test_fraction = 0.5", "digits_test_fraction = 0.8"),
                   ("params = {features = [1, 2, 3, 4], patch = 3, overlap = 2, max_epochs = 1000}",
@@ -306,3 +310,47 @@ def test_digits_config_reduced(tmp_path):
     assert (out / "figures" / "digits_accuracy.png").stat().st_size > 0
     assert (out / "figures" / "digit_samples.png").stat().st_size > 0
 
+
+# ------------------------------------------------------------------------------ the drift study configs, reduced
+DRIFT_REDUCTIONS = [("train_per_room = 16", "train_per_room = 3"), ("test_per_room = 18", "test_per_room = 2"),
+                    ("seeds = [0, 1, 2, 3, 4]", "seeds = [0]")]
+
+
+@pytest.mark.slow
+def test_drift_why_config_reduced(tmp_path):
+    """One axis at a time from no corruption: the sweep rows carry exactly that one axis."""
+    reductions = [*DRIFT_REDUCTIONS, ('name = "driftmatch"\n', 'name = "driftmatch"\nparams = {rotation_step_deg = 15.0}\n'),
+                  *ROOMS_REDUCTIONS[2:]]
+    rows, report, _ = run_reduced(tmp_path, "drift_why", reductions)
+    assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows if r["status"] != "ok"]
+    expected = {"test": (0.0, 0.0, 0.0), "robustness:sonar=0.15": (0.15, 0.0, 0.0),
+                "robustness:rotation_deg=18": (0.0, 18.0, 0.0), "robustness:translation=0.1": (0.0, 0.0, 0.1),
+                "robustness:none=0": (0.0, 0.0, 0.0)}
+    assert len(rows) == 5 * len(expected)
+    for r in rows:
+        assert tuple(float(r[f"test_{a}"]) for a in ("sonar", "rotation_deg", "translation")) == expected[r["condition"]]
+    by = {(r["method"], r["condition"]): r for r in rows}
+    for method in ("driftmatch", "rfnn", "kohonen", "mlp", "cnn"):  # none=0 is the test condition itself
+        assert by[method, "robustness:none=0"]["y_pred"] == by[method, "test"]["y_pred"]
+    assert "## Robustness" in report and "## Paper vs measured" not in report
+
+
+@pytest.mark.slow
+def test_drift_ideas_config_reduced(tmp_path):
+    """Each idea is a labelled driftmatch variant, tested at the paper's corruption and at 36° per turn."""
+    text = (CONFIGS / "drift_ideas.toml").read_text()
+    assert text.count("params = {") == 4, "drift_ideas.toml changed; update this test"
+    text = text.replace("params = {", "params = {rotation_step_deg = 15.0, ").replace(  # a coarser, faster search
+        'label = "+ rotation search ±45° (default)"\n', 'label = "+ rotation search ±45° (default)"\nparams = {rotation_step_deg = 15.0}\n')
+    rows, report, _ = run_reduced(tmp_path, "drift_ideas", DRIFT_REDUCTIONS, text=text)
+    assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows if r["status"] != "ok"]
+    assert {r["variant"] for r in rows} == {
+        "translation-only, pooled unregistered maps", "translation-only, registered maps", "+ rotation search ±45° (default)",
+        "default, rotation search ±180°", "default + per-leg chain window_legs=2", "default + per-leg chain window_legs=4",
+        "default + per-leg chain window_legs=6"}
+    assert {r["condition"] for r in rows} == {"test", "robustness:rotation_deg=36", "robustness:none=0"}
+    assert all(r["method"] == "driftmatch" for r in rows) and len(rows) == 7 * 3
+    params = {r["variant"]: json.loads(r["params"]) for r in rows}
+    assert params["translation-only, pooled unregistered maps"] == {"map_passes": 0, "rotation_range_deg": 0.0,
+                                                                   "rotation_step_deg": 15.0}
+    assert "| default + per-leg chain window_legs=6 " in report  # a row of the summary table

@@ -18,11 +18,11 @@ learned from the training runs, searching the run's rotation as well as its tran
   heading of every turn is corrected in order, each correction rotating the rest of the run
   about that turn's pivot (:mod:`gslbench.methods.drift.legs`). It undoes drift, but it also lets a
   wrong room's map bend a run into shape; measured at the paper's corruption it costs
-  accuracy (``benchmark/drift_study.py``), so it is an option.
+  accuracy (``benchmark/configs/drift_ideas.toml``), so it is an option.
 
 It uses only what the robot knows (mapped points and dead-reckoned poses, in order) and the
 assumption that it turns in place and then drives straight (§2.2.2). Options switch each idea
-on or off for the study (``benchmark/drift_study.py``): ``rotation_range_deg=0`` is
+on or off for the study (``benchmark/configs/drift_ideas.toml``): ``rotation_range_deg=0`` is
 translation-only fine shifting, ``map_passes=0`` pools the gross-shifted training runs
 unregistered, ``leg_correction=True`` adds the per-leg chain (in the maps' registration too).
 """
