@@ -6,11 +6,10 @@ from __future__ import annotations
 import sqlite3
 import textwrap
 
+import distributed  # a hard dependency (dask[distributed] in pyproject.toml): no importorskip
 import pytest
 
 from gslbench.benchmark.cli.main import main
-
-distributed = pytest.importorskip("distributed")
 
 TIMINGS = {"prepare_train_ms_per_set", "prepare_ms_per_set", "train_s", "predict_s"}
 
@@ -40,6 +39,7 @@ def results(out):
     return [{n: v for n, v in zip(names, row) if n not in TIMINGS} for row in cur]
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_same_results_as_the_local_backend(tmp_path):
     config = tmp_path / "c.toml"
     config.write_text(textwrap.dedent(CONFIG))

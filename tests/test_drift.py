@@ -77,6 +77,7 @@ def test_chain_matches_remapping_with_corrected_headings():
     assert np.allclose(moved, remap(run.poses_dr, ranges, errors), atol=1e-9)
 
 
+@pytest.mark.slow
 def test_chain_search_undoes_known_turn_errors():
     """Map the error-free run, corrupt its turns, and let the chain find the corrections back.
 
@@ -119,6 +120,7 @@ def _moved(run: Run, angle: float, offset: np.ndarray) -> Run:
     return Run(points=run.points @ rot.T + offset, poses_dr=poses, point_pose=run.point_pose)
 
 
+@pytest.mark.slow
 def test_localises_at_the_papers_largest_test_corruption(fitted, small_dataset):
     """4 training sets per room (not 16), test corruption 15 % / 18 deg / 10 %: chance is 10 %."""
     X = fitted.prepare(small_dataset.runs("test"))
@@ -126,6 +128,7 @@ def test_localises_at_the_papers_largest_test_corruption(fitted, small_dataset):
     assert accuracy >= 0.85
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("offset", [(0.013, 0.0), (3.7, -2.2), (-5.1, 8.3)])
 def test_translated_runs_get_the_same_scores(fitted, small_dataset, offset):
     """The global search bins each run about its centroid, so any translation is exactly undone."""
@@ -134,6 +137,7 @@ def test_translated_runs_get_the_same_scores(fitted, small_dataset, offset):
     assert np.allclose(fitted.decision_function(fitted.prepare(moved)), fitted.decision_function(fitted.prepare(runs)), atol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("angle_deg", [20.0, -12.5])
 def test_rotated_runs_are_classified_the_same_within_the_default_search(fitted, small_dataset, angle_deg):
     """+-45 deg must absorb the rotation and the run's own drift; the searched angles differ at the edges."""
@@ -143,6 +147,7 @@ def test_rotated_runs_are_classified_the_same_within_the_default_search(fitted, 
     assert np.mean(same) >= 0.9
 
 
+@pytest.mark.slow
 def test_full_rotation_search_is_exactly_rotation_invariant(small_dataset):
     """With +-180 deg, a rotation by a multiple of the step maps the searched angles onto themselves."""
     train = small_dataset.indices("train")[::2]
@@ -155,6 +160,7 @@ def test_full_rotation_search_is_exactly_rotation_invariant(small_dataset):
     assert np.allclose(moved_scores, scores, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_never_touches_true_poses(small_spec, small_dataset, tmp_path, monkeypatch):
     """Through the whole harness path (cache file -> runner -> method): scrambling the true poses
     and points in the dataset file changes no prediction and no score."""
@@ -184,6 +190,7 @@ def test_never_touches_true_poses(small_spec, small_dataset, tmp_path, monkeypat
     assert rows[0]["accuracy"] == rows[1]["accuracy"] > 0.5
 
 
+@pytest.mark.slow
 def test_decision_function_is_per_room_and_predict_is_its_argmax(fitted, small_dataset):
     X = fitted.prepare(small_dataset.runs("test")[:5])
     scores = fitted.decision_function(X)

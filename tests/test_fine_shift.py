@@ -143,6 +143,7 @@ def test_table_bound_holds_for_every_candidate():
 
 
 # ---------------------------------------------------------------------- against the oracle
+@pytest.mark.slow
 @pytest.mark.parametrize("rotations", [(), (-3.0, 3.0)])
 def test_random_clouds_match_the_oracle(rotations):
     rng = np.random.default_rng(3)
@@ -162,6 +163,7 @@ def test_random_clouds_match_the_oracle(rotations):
     assert n_dropped > 0  # and some candidates were dropped part-way, the results unchanged
 
 
+@pytest.mark.slow
 def test_ties_go_to_the_lowest_candidate_index():
     # one node at the origin, one point at x = 0.25: shifts -0.5 and 0 both leave it 0.25 away
     nodes, cloud = [np.zeros((1, 2))], np.array([[0.25, 0.0]])
@@ -181,6 +183,7 @@ def test_a_displaced_cloud_is_shifted_back():
     assert np.allclose(shifts[found.index[0]], [-0.2, 0.15])
 
 
+@pytest.mark.slow
 def test_real_clouds_match_the_oracle(small_dataset):
     """The Kohonen method's fine shifting on simulated sets equals the brute force, room by room."""
     km = KohonenClassifier(map_shape=(6, 6), iterations=500, shift_range_m=0.3, random_state=0)

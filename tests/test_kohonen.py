@@ -95,6 +95,7 @@ def test_rotations_are_tried_when_asked(small):
 
 
 # ---------------------------------------------------------------------- learning
+@pytest.mark.slow
 def test_learns_the_default_rooms_at_reduced_size(small):
     """10 built-in rooms, 4 training and 4 test sets each (seed 0): chance is 10 %."""
     train, y, test, y_test, _ = small

@@ -13,6 +13,8 @@ import textwrap
 from importlib.metadata import distribution
 from pathlib import Path
 
+import pytest
+
 from gslbench.benchmark.cli.main import main
 
 GSLBENCH = [sys.executable, "-m", "gslbench.benchmark.cli.main"]
@@ -27,6 +29,7 @@ def test_the_plugin_registers_its_entry_points():
     }
 
 
+@pytest.mark.slow
 def test_gslbench_methods_lists_the_plugin():
     script = shutil.which("gslbench", path=str(Path(sys.executable).parent)) or "gslbench"
     out = subprocess.run([script, "methods"], capture_output=True, text=True, check=True).stdout
@@ -37,6 +40,7 @@ def test_gslbench_methods_lists_the_plugin():
     assert "raises-in-fit" in lines
 
 
+@pytest.mark.slow
 def test_the_plugin_runs_through_gslbench_run_and_its_failure_is_a_row(tmp_path, capsys):
     config = tmp_path / "plugin.toml"
     config.write_text(textwrap.dedent("""

@@ -170,6 +170,7 @@ def test_run_facts(clean_report: tuple[Path, str]) -> None:
     assert "Seeds in the config: [0, 1, 2]" in facts
 
 
+@pytest.mark.slow
 def test_report_is_deterministic(clean_report: tuple[Path, str], tmp_path: Path) -> None:
     first, _ = clean_report
     second = tmp_path / first.name  # the same folder name: the report's title
@@ -252,6 +253,7 @@ def test_gallery_draws_every_room(clean_report: tuple[Path, str]) -> None:
     assert all(images.any(axis=(1, 2)).all() for _, images in rows)  # every character has mapped points
 
 
+@pytest.mark.slow
 def test_cli_report_out_elsewhere_and_missing_database(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "results"
     build_fixture(out)

@@ -63,6 +63,7 @@ def config(tmp_path):
     return path
 
 
+@pytest.mark.slow
 def test_killed_run_resumes_to_exactly_the_uninterrupted_rows(tmp_path, config, capsys):
     reference = tmp_path / "reference"
     assert main(["run", str(config), "--out", str(reference), "--quiet", "--no-report"]) == 0
@@ -102,6 +103,7 @@ def test_killed_run_resumes_to_exactly_the_uninterrupted_rows(tmp_path, config, 
     assert results(out) == results(reference)
 
 
+@pytest.mark.slow
 def test_a_changed_config_is_refused_unless_forced(tmp_path, config, capsys):
     out = tmp_path / "out"
     assert main(["run", str(config), "--out", str(out), "--quiet", "--no-report"]) == 0

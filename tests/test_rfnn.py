@@ -114,6 +114,7 @@ def _split(dataset, split):
     return dataset.images[idx].astype(np.float32), dataset.labels[idx]
 
 
+@pytest.mark.slow
 def test_clone_cross_val_score_and_grid_search(small_dataset):
     X, y = _split(small_dataset, "train")  # 10 rooms x 4 sets: chance is 0.1
     clf = RFNNClassifier(features=1, max_epochs=100, random_state=0)

@@ -72,6 +72,7 @@ def bars_registered(monkeypatch):
     monkeypatch.setattr(source_module, "source_entry_points", lambda: dict(sorted(eps.items())))
 
 
+@pytest.mark.slow
 def test_a_third_party_source_runs_through_the_harness_untouched(tmp_path, bars_registered):
     config = tmp_path / "bars.toml"
     config.write_text('[dataset]\nsource = "bars"\nper_class = 5\nseeds = [0, 1]\n'
