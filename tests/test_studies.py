@@ -14,16 +14,17 @@ import pytest
 
 from gslbench.benchmark.cli.main import main
 from gslbench.benchmark.harness.config import Robustness, load_config
-from gslbench.benchmark.harness.dataset_options import DatasetOptions
 from gslbench.datasets.digits.images import digit_images, digit_split
+from gslbench.datasets.digits.source import DigitsSource
 from gslbench.benchmark.harness.matrix import cell_key
 from gslbench.benchmark.report.data import load_report_data
 from gslbench.benchmark.report.data import summary as variant_summary
 from gslbench.benchmark.report import open_set as open_set
 from gslbench.benchmark.harness.runner import conditions, top_scores
-from gslbench.benchmark.harness.splits import UNKNOWN, room_split
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.simulator.source import RoomsSource, room_split
 from gslbench.datasets.simulator.spec import DatasetSpec
+from gslbench.datasets.source import UNKNOWN
 
 CONFIGS = Path(__file__).resolve().parents[1] / "benchmark" / "configs"
 
@@ -43,14 +44,14 @@ BAD = {
                                                    "l-shaped", "corridor-junction", "conference", "workshop"]) + "\n",
         "leaves 1 known room(s); a classifier needs at least 2"),
     "unknown rooms not a list": ('[dataset]\nunknown_rooms = "storage"\n', "must be a list of room names"),
-    "bad kind": ('[dataset]\nkind = "faces"\n', "[dataset].kind = 'faces': must be one of rooms, digits"),
-    "room key with digits": ('[dataset]\nkind = "digits"\ntrain_per_room = 3\n',
-                             '[dataset].train_per_room: does not apply to kind = "digits"'),
+    "bad source": ('[dataset]\nsource = "faces"\n', "[dataset].source: unknown data source 'faces'; registered sources:"),
+    "room key with digits": ('[dataset]\nsource = "digits"\ntrain_per_room = 3\n',
+                             '[dataset].train_per_room: not a key of source = "digits"; it applies to source = "rooms"'),
     "digits key with rooms": ("[dataset]\ndigits_binary = false\n",
-                              '[dataset].digits_binary: applies only to kind = "digits"'),
-    "digits fraction": ('[dataset]\nkind = "digits"\ndigits_test_fraction = 0.99\n', "must be a number in [0.1, 0.9]"),
-    "robustness with digits": ('[dataset]\nkind = "digits"\n[robustness]\nsonar = [0.1]\n',
-                               '[robustness] re-tests rooms at other test conditions; it does not apply to kind = "digits"'),
+                              '[dataset].digits_binary: not a key of source = "rooms"; it applies to source = "digits"'),
+    "digits fraction": ('[dataset]\nsource = "digits"\ndigits_test_fraction = 0.99\n', "must be a number in [0.1, 0.9]"),
+    "robustness with digits": ('[dataset]\nsource = "digits"\n[robustness]\nsonar = [0.1]\n',
+                               '[robustness]: source = "digits" has no test corruption to vary'),
     "heading out of range": ("[robustness]\nstart_heading_error_deg = [190]\n",
                              "[robustness].start_heading_error_deg = 190: must be a number in [0, 180]"),
     "removal out of range": ("[robustness]\nfurniture_remove = [1.5]\n",
@@ -69,27 +70,27 @@ def test_bad_study_options_are_one_line_input_errors(tmp_path, case, capsys):
     assert capsys.readouterr().err.count("\n") == 1
 
 
-def test_default_options_keep_every_key_and_study_options_change_them():
+def test_study_options_and_sources_change_the_keys():
     spec = DatasetSpec(seed=3)
     params = {"features": 3}
-    assert cell_key(spec, "rfnn", params) == cell_key(spec, "rfnn", params, DatasetOptions())
-    unknown = cell_key(spec, "rfnn", params, DatasetOptions(unknown_rooms=("storage",)))
-    digits = cell_key(spec, "rfnn", params, DatasetOptions(kind="digits"))
-    assert len({cell_key(spec, "rfnn", params), unknown, digits}) == 3
-    assert Robustness(sonar=(0.1,)).to_dict() == {"sonar": [0.1], "rotation_deg": [], "translation": []}
-    assert Robustness(furniture_remove=(1.0,)).to_dict()["furniture_remove"] == [1.0]
+    plain = cell_key(RoomsSource(spec=spec), "rfnn", params)
+    unknown = cell_key(RoomsSource(spec=spec, unknown_rooms=("storage",)), "rfnn", params)
+    digits = cell_key(DigitsSource(digit_seed=3), "rfnn", params)
+    assert len({plain, unknown, digits, cell_key(DigitsSource(digit_seed=4), "rfnn", params)}) == 4
+    assert Robustness({"sonar": (0.1,)}).to_dict() == {"sonar": [0.1], "rotation_deg": [], "translation": []}
+    assert Robustness({"furniture_remove": (1.0,)}).to_dict()["furniture_remove"] == [1.0]
 
 
 # ------------------------------------------------------------------------------ conditions and splits
 def test_spec_axes_change_only_that_field_of_fresh_test_sets():
     spec = DatasetSpec(train_per_room=4, test_per_room=3, seed=2)
-    rob = Robustness(start_heading_error_deg=(0.0, 180.0), furniture_shift_m=(0.5,), furniture_remove=(1.0,))
-    conds = conditions(spec, rob)
+    rob = Robustness({"start_heading_error_deg": (0.0, 180.0), "furniture_shift_m": (0.5,), "furniture_remove": (1.0,)})
+    conds = conditions(RoomsSource(spec=spec), rob)
     assert [c.name for c in conds] == [
         "test", "robustness:start_heading_error_deg=0", "robustness:start_heading_error_deg=180",
         "robustness:furniture_shift_m=0.5", "robustness:furniture_remove=1", "robustness:none=0"]
-    assert conds[1].spec == spec  # the dataset's own test sets
-    changed = {c.name: c.spec for c in conds[2:5]}
+    assert conds[1].source.spec == spec  # the dataset's own test sets
+    changed = {c.name: c.source.spec for c in conds[2:5]}
     assert changed["robustness:start_heading_error_deg=180"] == spec.replace(train_per_room=0, start_heading_error_deg=180.0)
     assert changed["robustness:furniture_shift_m=0.5"] == spec.replace(train_per_room=0, test_furniture_shift_m=0.5)
     assert changed["robustness:furniture_remove=1"] == spec.replace(train_per_room=0, test_furniture_remove=1.0)
@@ -178,8 +179,9 @@ ROOMS_REDUCTIONS = [
 ]
 
 
-def run_reduced(tmp_path: Path, name: str, reductions: list[tuple[str, str]]) -> tuple[list[dict], str, Path]:
-    text = (CONFIGS / f"{name}.toml").read_text()
+def run_reduced(tmp_path: Path, name: str, reductions: list[tuple[str, str]],
+                text: str | None = None) -> tuple[list[dict], str, Path]:
+    text = (CONFIGS / f"{name}.toml").read_text() if text is None else text
     for old, new in reductions:
         assert text.count(old) == 1, f"{name}.toml no longer holds {old!r}; update this test"
         text = text.replace(old, new)
@@ -201,6 +203,7 @@ def _acc(rows: list[dict], condition: str, methods: tuple[str, ...]) -> float:
 IMAGE_METHODS = ("rfnn", "mlp", "cnn")
 
 
+@pytest.mark.slow
 def test_disorientation_config_reduced(tmp_path):
     reductions = [*ROOMS_REDUCTIONS, ("seeds = [0, 1, 2]", "seeds = [0]"),
                   ("start_heading_error_deg = [0, 10, 20, 45, 90, 180]", "start_heading_error_deg = [0, 180]"),
@@ -220,6 +223,7 @@ def test_disorientation_config_reduced(tmp_path):
     assert "**Initial heading error 0° → 180°**" in section and "| 180°" in section
 
 
+@pytest.mark.slow
 def test_furniture_config_reduced(tmp_path):
     reductions = [*ROOMS_REDUCTIONS, ("seeds = [0, 1, 2]", "seeds = [0]"),
                   ("furniture_shift_m = [0.0, 0.25, 0.5, 1.0, 2.0]", "furniture_shift_m = [2.0]"),
@@ -241,6 +245,7 @@ def test_furniture_config_reduced(tmp_path):
     assert "**Probability of removing each obstacle 0 → 1**" in section
 
 
+@pytest.mark.slow
 def test_unknown_room_config_reduced(tmp_path):
     reductions = [*ROOMS_REDUCTIONS, ("seeds = [0, 1, 2, 3, 4]", "seeds = [0, 1]"),
                   ('name = "driftmatch"\n', 'name = "driftmatch"\nparams = {rotation_step_deg = 15.0}\n')]
@@ -275,6 +280,7 @@ def test_unknown_room_config_reduced(tmp_path):
     assert (out / "figures" / "unknown_room.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_digits_config_reduced(tmp_path):
     reductions = [("seeds = [0, 1, 2, 3, 4]", "seeds = [0]"), ("digits_test_fraction = 0.5", "digits_test_fraction = 0.8"),
                   ("params = {features = [1, 2, 3, 4], patch = 3, overlap = 2, max_epochs = 1000}",
@@ -289,14 +295,62 @@ def test_digits_config_reduced(tmp_path):
     (skipped,) = [r for r in rows if r["status"] == "skipped"]
     assert skipped["method"] == "kohonen" and "not an image method" in skipped["error"]
     for r in ok:
-        assert r["dataset_kind"] == "digits" and json.loads(r["rooms"]) == [str(d) for d in range(10)]
+        assert r["source"] == "digits" and json.loads(r["rooms"]) == [str(d) for d in range(10)]
         assert int(r["n_train"]) + int(r["n_test"]) == 1797 and abs(int(r["n_test"]) - 0.8 * 1797) <= 1
         assert float(r["prepare_ms_per_set"]) == 0.0 and r["test_sonar"] == ""
         assert float(r["accuracy"]) >= 0.6, (r["variant"], r["accuracy"])  # ten digits: chance is 0.1
     assert {r["dataset_key"] for r in ok} == {ok[0]["dataset_key"]}  # one split
-    section = report.split("## Open study: handwritten digits")[1].split("\n## ")[0]
-    assert "binarized at ≥ 8" in section and "**Finding:** Best RFNN" in section and "cnn" in section
-    for absent in ("## Paper vs measured", "## Figure 12 equivalent", "## Room characters"):
+    summary = report.split("## Summary")[1].split("\n## ")[0]
+    assert "scikit-learn's handwritten digits" in summary and "binarized at ≥ 8" in summary
+    section = report.split("## RFNN vs the OCR network (§5.2)")[1].split("\n## ")[0]  # [report] ocr_comparison
+    assert "**Finding:** Best RFNN" in section and "cnn" in section
+    for absent in ("## Paper vs measured", "## Figure 12 equivalent", "## Room characters", "## Robustness"):
         assert absent not in report
+    assert "## Digit samples" in report and "row = true digit" in report
     assert (out / "figures" / "digits_accuracy.png").stat().st_size > 0
     assert (out / "figures" / "digit_samples.png").stat().st_size > 0
+
+
+# ------------------------------------------------------------------------------ the drift study configs, reduced
+DRIFT_REDUCTIONS = [("train_per_room = 16", "train_per_room = 3"), ("test_per_room = 18", "test_per_room = 2"),
+                    ("seeds = [0, 1, 2, 3, 4]", "seeds = [0]")]
+
+
+@pytest.mark.slow
+def test_drift_why_config_reduced(tmp_path):
+    """One axis at a time from no corruption: the sweep rows carry exactly that one axis."""
+    reductions = [*DRIFT_REDUCTIONS, ('name = "driftmatch"\n', 'name = "driftmatch"\nparams = {rotation_step_deg = 15.0}\n'),
+                  *ROOMS_REDUCTIONS[2:]]
+    rows, report, _ = run_reduced(tmp_path, "drift_why", reductions)
+    assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows if r["status"] != "ok"]
+    expected = {"test": (0.0, 0.0, 0.0), "robustness:sonar=0.15": (0.15, 0.0, 0.0),
+                "robustness:rotation_deg=18": (0.0, 18.0, 0.0), "robustness:translation=0.1": (0.0, 0.0, 0.1),
+                "robustness:none=0": (0.0, 0.0, 0.0)}
+    assert len(rows) == 5 * len(expected)
+    for r in rows:
+        assert tuple(float(r[f"test_{a}"]) for a in ("sonar", "rotation_deg", "translation")) == expected[r["condition"]]
+    by = {(r["method"], r["condition"]): r for r in rows}
+    for method in ("driftmatch", "rfnn", "kohonen", "mlp", "cnn"):  # none=0 is the test condition itself
+        assert by[method, "robustness:none=0"]["y_pred"] == by[method, "test"]["y_pred"]
+    assert "## Robustness" in report and "## Paper vs measured" not in report
+
+
+@pytest.mark.slow
+def test_drift_ideas_config_reduced(tmp_path):
+    """Each idea is a labelled driftmatch variant, tested at the paper's corruption and at 36° per turn."""
+    text = (CONFIGS / "drift_ideas.toml").read_text()
+    assert text.count("params = {") == 4, "drift_ideas.toml changed; update this test"
+    text = text.replace("params = {", "params = {rotation_step_deg = 15.0, ").replace(  # a coarser, faster search
+        'label = "+ rotation search ±45° (default)"\n', 'label = "+ rotation search ±45° (default)"\nparams = {rotation_step_deg = 15.0}\n')
+    rows, report, _ = run_reduced(tmp_path, "drift_ideas", DRIFT_REDUCTIONS, text=text)
+    assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows if r["status"] != "ok"]
+    assert {r["variant"] for r in rows} == {
+        "translation-only, pooled unregistered maps", "translation-only, registered maps", "+ rotation search ±45° (default)",
+        "default, rotation search ±180°", "default + per-leg chain window_legs=2", "default + per-leg chain window_legs=4",
+        "default + per-leg chain window_legs=6"}
+    assert {r["condition"] for r in rows} == {"test", "robustness:rotation_deg=36", "robustness:none=0"}
+    assert all(r["method"] == "driftmatch" for r in rows) and len(rows) == 7 * 3
+    params = {r["variant"]: json.loads(r["params"]) for r in rows}
+    assert params["translation-only, pooled unregistered maps"] == {"map_passes": 0, "rotation_range_deg": 0.0,
+                                                                   "rotation_step_deg": 15.0}
+    assert "| default + per-leg chain window_legs=6 " in report  # a row of the summary table

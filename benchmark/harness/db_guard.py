@@ -127,7 +127,7 @@ def check_typed_columns(frame: pd.DataFrame, types: dict[str, str], path: Path, 
         Naming the file, the table, the column and the first bad value.
     """
     for column, kind in types.items():
-        if column not in frame or not kind.split()[0] in ("REAL", "INTEGER"):
+        if column not in frame or kind.split()[0] not in ("REAL", "INTEGER"):
             continue
         values = frame[column]
         bad = values.notna() & pd.to_numeric(values, errors="coerce").isna()

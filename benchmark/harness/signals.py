@@ -38,7 +38,7 @@ class Stopped(KeyboardInterrupt):
 
 
 def interrupt_of(exc: BaseException) -> KeyboardInterrupt | None:
-    """The interrupt behind ``exc``: itself, or the one numba's kernels wrapped in ``SystemError``\ s
+    """The interrupt behind ``exc``: itself, or the one numba's kernels wrapped in SystemErrors
     (a signal handler that raises while compiled code runs surfaces as a chain of them)."""
     seen: BaseException | None = exc
     while isinstance(seen, SystemError):
