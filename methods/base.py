@@ -1,13 +1,24 @@
-"""The method plugin interface and the entry-point registry (DESIGN.md, "Method interface").
+"""The method plugin interface and the entry-point registry (docs/architecture.md, "Method interface").
 
 A method sees what the robot knows (a :class:`gslbench.datasets.dataset.Run` per data set: the mapped
 points and the dead-reckoned pose of the firing behind each point), never the true poses.
-The harness drives every method through the same timed phases:
+The harness drives every method through the same declared phases and times each one,
+without knowing which method it runs:
 
-1. ``prepare(runs)`` -- method-specific preprocessing, timed as *preprocessing*;
-2. ``fit(X, y)`` -> self;
-3. ``predict(X)`` -> labels;
-4. ``synapses()`` -> :class:`Synapses` or ``None`` (unknown).
+1. ``prepare(runs)`` -- per-set preprocessing that needs no fitted model (gross shifting,
+   digitization, splitting into legs), timed as *preprocessing*; it returns the same type
+   whether or not the estimator is fitted;
+2. ``fit(X, y)`` -> self, on the prepared training sets;
+3. ``prepare_fitted(X)`` -- per-set preprocessing that needs the fitted model (the Kohonen
+   method's fine shifting, which the paper's §5.1 counts as preprocessing), on the prepared
+   test sets only, also timed as *preprocessing*; the default returns ``X`` unchanged;
+4. ``predict(X)`` -> labels (recall), timed as *prediction*; it accepts ``X`` from
+   ``prepare`` or from ``prepare_fitted`` and gives the same labels for both;
+5. ``synapses()`` -> :class:`Synapses` or ``None`` (unknown).
+
+Parameters are declared once, in the class attribute ``parameter_constraints``
+(:mod:`gslbench.methods.constraints`); :meth:`Method.check_params` validates the stored values
+against it, and :func:`gslbench.methods.checks.check_method` checks a class against this contract.
 
 :class:`ImageMethod` (gross shifting + digitization) and :class:`CloudMethod` (gross shifting)
 provide ``prepare`` so that a plugin author writes only ``fit`` and ``predict``.
@@ -18,11 +29,12 @@ loaded lazily; a plugin that fails to import gives a warning naming it, the othe
 
 from __future__ import annotations
 
+import importlib
 import inspect
 import warnings
 from dataclasses import dataclass, field
 from importlib.metadata import EntryPoint, entry_points
-from typing import Any, Sequence
+from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
@@ -30,6 +42,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from gslbench.datasets.characters import IMAGE_SHAPE, gross_shift, room_character
 from gslbench.datasets.dataset import Run
 from gslbench.datasets.errors import InputError
+from gslbench.methods.constraints import validate_params
 
 ENTRY_POINT_GROUP = "gslbench.methods"
 
@@ -57,22 +70,43 @@ class Synapses:
 
 
 class Method(ClassifierMixin, BaseEstimator):
-    """Base of every gslbench method: a scikit-learn classifier with a ``prepare`` phase.
+    """Base of every gslbench method: a scikit-learn classifier with declared phases (module docstring).
 
     Subclasses store their parameters unchanged in ``__init__`` (scikit-learn convention),
     learn attributes ending in ``_`` in ``fit``, and return ``self`` from ``fit``.
+
+    Attributes
+    ----------
+    parameter_constraints : dict
+        ``{parameter: [constraint, ...]}`` for every constructor parameter
+        (:mod:`gslbench.methods.constraints`); a value is valid if one constraint accepts it.
+    runtime_imports : tuple of str
+        Modules the method imports lazily, inside its phases (so that listing methods stays
+        fast); :func:`load_method` imports them, so that no phase the harness times pays for an
+        import.
     """
 
+    parameter_constraints: ClassVar[Mapping[str, list]] = {}
+    runtime_imports: ClassVar[tuple[str, ...]] = ()
+
     def prepare(self, runs: Sequence[Run]) -> Any:
-        """Turn runs into this method's input ``X`` (timed as preprocessing)."""
+        """Turn runs into this method's input ``X`` (timed as preprocessing); the same type fitted or not."""
         raise NotImplementedError
 
     def fit(self, X: Any, y: np.ndarray) -> "Method":
         """Learn the rooms from prepared training sets ``X`` with labels ``y``."""
         raise NotImplementedError
 
+    def prepare_fitted(self, X: Any) -> Any:
+        """Per-set preprocessing that needs the fitted model (timed as preprocessing); default: ``X``.
+
+        The harness calls it on prepared test sets, after ``fit`` and before ``predict``;
+        ``predict(prepare_fitted(X))`` must equal ``predict(X)``.
+        """
+        return X
+
     def predict(self, X: Any) -> np.ndarray:
-        """Room label of each prepared set in ``X``."""
+        """Room label of each prepared set in ``X`` (from ``prepare`` or ``prepare_fitted``)."""
         raise NotImplementedError
 
     def synapses(self) -> Synapses | None:
@@ -82,8 +116,11 @@ class Method(ClassifierMixin, BaseEstimator):
     def check_params(self) -> None:
         """Raise :class:`~gslbench.datasets.errors.InputError` if the stored parameters cannot run.
 
-        The default checks nothing; built-in methods check on the paper's 29 x 29 character.
+        The default validates them against :attr:`parameter_constraints`. A subclass with
+        constraints that tie parameters together overrides it, calls ``super().check_params()``
+        first, then checks those (built-in methods check on the paper's 29 x 29 character).
         """
+        validate_params(self.get_params(deep=False), self.parameter_constraints)
 
     @classmethod
     def invalid_reason(cls, params: dict[str, Any]) -> str | None:
@@ -125,7 +162,7 @@ def method_entry_points() -> dict[str, EntryPoint]:
 
 
 def load_method(name: str) -> type[Method]:
-    """Import and return the class registered as ``name``.
+    """Import and return the class registered as ``name``, with its :attr:`Method.runtime_imports`.
 
     Raises
     ------
@@ -135,11 +172,14 @@ def load_method(name: str) -> type[Method]:
     eps = method_entry_points()
     if name not in eps:
         raise KeyError(f"unknown method {name!r}; registered methods: {', '.join(eps) or 'none'}")
-    return eps[name].load()
+    cls = eps[name].load()
+    for module in getattr(cls, "runtime_imports", ()):
+        importlib.import_module(module)
+    return cls
 
 
 def load_all_methods() -> dict[str, type[Method]]:
-    """Every method that imports; each broken plugin gives one warning naming it."""
+    """Every method that imports (without its runtime imports); each broken plugin gives one warning naming it."""
     loaded: dict[str, type[Method]] = {}
     for name, ep in method_entry_points().items():
         try:

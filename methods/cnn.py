@@ -26,45 +26,20 @@ exclude the bias links (the paper's "synapses"); LeCun's figure for a layer with
 
 from __future__ import annotations
 
-import numbers
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import torch
-from sklearn.utils import check_random_state
-from torch import nn
-from torch.nn import functional as F
 
 from gslbench.datasets.errors import InputError
 from gslbench.methods.base import ImageMethod, Synapses
-from gslbench.methods.param_checks import is_int
-from gslbench.methods.torch_threads import one_torch_thread
+from gslbench.methods.constraints import RANDOM_STATE, Integer, ListOf, Real
+
+if TYPE_CHECKING:  # torch is imported when first needed, so that `gslbench methods` stays fast
+    import torch
+    from torch import nn
 
 #: LeNet-5's input levels (LeCun et al. 1998): background and foreground pixels.
 BACKGROUND, FOREGROUND = -0.1, 1.175
-
-
-class ScaledTanh(nn.Module):
-    """LeCun's squashing function, 1.7159 tanh(2x / 3)."""
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return 1.7159 * torch.tanh(x * (2.0 / 3.0))
-
-
-class Subsampling(nn.Module):
-    """LeCun's subsampling layer: per map, (sum of a 2 x 2 block) x coefficient + bias.
-
-    Each unit has 4 input connections sharing the map's one coefficient.
-    """
-
-    def __init__(self, channels: int) -> None:
-        super().__init__()
-        self.coefficient = nn.Parameter(torch.full((channels,), 0.25))
-        self.bias = nn.Parameter(torch.zeros(channels))
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        summed = F.avg_pool2d(x, 2) * 4.0
-        return summed * self.coefficient[:, None, None] + self.bias[:, None, None]
 
 
 class LeNetClassifier(ImageMethod):
@@ -101,6 +76,19 @@ class LeNetClassifier(ImageMethod):
         Mean training loss of each epoch.
     """
 
+    parameter_constraints = {
+        "maps": [ListOf(Integer(1), length=2, names=("C1", "C3"))],
+        "kernel": [Integer(1)],
+        "hidden": [Integer(0)],
+        "pad_to": [Integer(1)],
+        "epochs": [Integer(0)],
+        "batch_size": [Integer(1)],
+        "learning_rate": [Real(0)],
+        "weight_decay": [Real(0)],
+        "random_state": [*RANDOM_STATE],
+    }
+    runtime_imports = ("torch", "gslbench.methods.cnn_layers", "gslbench.methods.torch_threads")
+
     def __init__(
         self,
         maps: tuple[int, int] = (4, 12),
@@ -134,19 +122,10 @@ class LeNetClassifier(ImageMethod):
         kind "conv": sizes (in_maps, out_maps, kernel, out_h, out_w); "sub": (maps, out_h, out_w);
         "full": (n_in, n_out).
         """
-        maps = self.maps
-        if not isinstance(maps, (tuple, list)) or len(maps) != 2 or not all(is_int(m) and m >= 1 for m in maps):
-            raise InputError(f"maps = {maps!r}: must be two integers >= 1 (C1 and C3 feature maps)")
-        for name, minimum in (("kernel", 1), ("hidden", 0), ("pad_to", 1), ("epochs", 0), ("batch_size", 1)):
-            value = getattr(self, name)
-            if not is_int(value) or value < minimum:
-                raise InputError(f"{name} = {value!r}: must be an integer >= {minimum}")
-        for name in ("learning_rate", "weight_decay"):
-            value = getattr(self, name)
-            if not isinstance(value, numbers.Real) or isinstance(value, bool) or not value >= 0:
-                raise InputError(f"{name} = {value!r}: must be a number >= 0")
+        super().check_params()  # the constraints table, then what ties the sizes together
         if self.pad_to < max(image_shape):
             raise InputError(f"pad_to = {self.pad_to}: must be at least the image side {max(image_shape)}")
+        maps = self.maps
         side, k = int(self.pad_to), int(self.kernel)
         c1 = side - k + 1
         s2 = c1 // 2
@@ -169,6 +148,10 @@ class LeNetClassifier(ImageMethod):
         return plan
 
     def _build(self, plan: list[tuple[str, str, tuple[int, ...]]]) -> nn.Sequential:
+        from torch import nn
+
+        from gslbench.methods.cnn_layers import ScaledTanh, Subsampling
+
         layers: list[nn.Module] = []
         for i, (_, kind, sizes) in enumerate(plan):
             if kind == "conv":
@@ -186,6 +169,9 @@ class LeNetClassifier(ImageMethod):
     # ------------------------------------------------------------------ fit / predict
     def _inputs(self, X: Any) -> torch.Tensor:
         """Images as a padded, LeCun-scaled tensor of shape (n_sets, 1, pad_to, pad_to)."""
+        import torch
+        from torch.nn import functional as F
+
         x = np.asarray(X, dtype=np.float32)
         if x.ndim != 3 or x.shape[0] == 0:
             raise InputError(f"X of shape {x.shape}: must be images of shape (n_sets, H, W), e.g. from prepare(runs)")
@@ -200,6 +186,11 @@ class LeNetClassifier(ImageMethod):
 
     def fit(self, X: np.ndarray, y: np.ndarray) -> "LeNetClassifier":
         """Train on images of shape (n_sets, H, W) with room labels ``y`` of shape (n_sets,)."""
+        import torch
+        from sklearn.utils import check_random_state
+
+        from gslbench.methods.torch_threads import one_torch_thread
+
         x_np = np.asarray(X)
         if x_np.ndim != 3:
             raise InputError(f"X of shape {x_np.shape}: must be images of shape (n_sets, H, W), e.g. from prepare(runs)")
@@ -227,6 +218,9 @@ class LeNetClassifier(ImageMethod):
         return self
 
     def _train(self, x: torch.Tensor, target: torch.Tensor, opt: torch.optim.Optimizer, order_rng: torch.Generator) -> None:
+        import torch
+        from torch.nn import functional as F
+
         for _ in range(int(self.epochs)):
             perm = torch.randperm(len(x), generator=order_rng)
             total = 0.0
@@ -241,11 +235,19 @@ class LeNetClassifier(ImageMethod):
 
     def decision_function(self, X: np.ndarray) -> np.ndarray:
         """Output units (logits) of shape (n_sets, n_classes)."""
+        import torch
+
+        from gslbench.methods.torch_threads import one_torch_thread
+
         with torch.no_grad(), one_torch_thread():
             return self.network_(self._inputs(X)).numpy()
 
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Softmax of the outputs, shape (n_sets, n_classes)."""
+        import torch
+
+        from gslbench.methods.torch_threads import one_torch_thread
+
         with torch.no_grad(), one_torch_thread():
             return torch.softmax(self.network_(self._inputs(X)), dim=1).numpy()
 

@@ -11,12 +11,11 @@ import numbers
 from typing import Any
 
 import numpy as np
-from sklearn.neural_network import MLPClassifier as SklearnMLP
 from threadpoolctl import threadpool_limits
 
 from gslbench.datasets.errors import InputError
 from gslbench.methods.base import ImageMethod, Synapses
-from gslbench.methods.param_checks import is_int
+from gslbench.methods.constraints import RANDOM_STATE, Integer, ListOf, Options, Real
 
 ACTIVATIONS = ("relu", "tanh", "logistic")
 SOLVERS = ("adam", "lbfgs", "sgd")
@@ -50,6 +49,17 @@ class MLPClassifier(ImageMethod):
         The fitted scikit-learn network.
     """
 
+    parameter_constraints = {
+        "hidden_layer_sizes": [Integer(1), ListOf(Integer(1), length=(1, 2))],
+        "activation": [Options(*ACTIVATIONS)],
+        "solver": [Options(*SOLVERS)],
+        "alpha": [Real(0)],
+        "learning_rate_init": [Real(0)],
+        "max_iter": [Integer(1)],
+        "random_state": [*RANDOM_STATE],
+    }
+    runtime_imports = ("sklearn.neural_network",)
+
     def __init__(
         self,
         hidden_layer_sizes: int | tuple[int, ...] = (100,),
@@ -68,28 +78,16 @@ class MLPClassifier(ImageMethod):
         self.max_iter = max_iter
         self.random_state = random_state
 
-    def check_params(self) -> None:
-        """Raise InputError if these params cannot build a network."""
-        self._hidden()
-
     def _hidden(self) -> tuple[int, ...]:
-        """Hidden layer sizes from the params (every param checked); InputError if invalid."""
-        sizes = (self.hidden_layer_sizes,) if is_int(self.hidden_layer_sizes) else self.hidden_layer_sizes
-        if not isinstance(sizes, (tuple, list)) or not 1 <= len(sizes) <= 2 or not all(is_int(s) and s >= 1 for s in sizes):
-            raise InputError(f"hidden_layer_sizes = {self.hidden_layer_sizes!r}: must be one or two integers >= 1")
-        for name, value, choices in (("activation", self.activation, ACTIVATIONS), ("solver", self.solver, SOLVERS)):
-            if value not in choices:
-                raise InputError(f"{name} = {value!r}: choose one of {', '.join(choices)}")
-        for name in ("alpha", "learning_rate_init"):
-            value = getattr(self, name)
-            if not isinstance(value, numbers.Real) or isinstance(value, bool) or not value >= 0:
-                raise InputError(f"{name} = {value!r}: must be a number >= 0")
-        if not is_int(self.max_iter) or self.max_iter < 1:
-            raise InputError(f"max_iter = {self.max_iter!r}: must be an integer >= 1")
+        """Hidden layer sizes from the params (every param checked first); InputError if invalid."""
+        self.check_params()
+        sizes = (self.hidden_layer_sizes,) if isinstance(self.hidden_layer_sizes, numbers.Integral) else self.hidden_layer_sizes
         return tuple(int(s) for s in sizes)
 
     def fit(self, X: np.ndarray, y: np.ndarray) -> "MLPClassifier":
         """Train on images of shape (n_sets, H, W) with room labels ``y`` of shape (n_sets,)."""
+        from sklearn.neural_network import MLPClassifier as SklearnMLP
+
         x = _flat(X)
         y = np.asarray(y)
         if y.shape != (len(x),):

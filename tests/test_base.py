@@ -97,8 +97,21 @@ def test_gslbench_methods_lists_each_method_with_parameters(monkeypatch, capsys)
         warnings.simplefilter("always")
         assert main(["methods"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == 1
-    name, rest = lines[0].split(maxsplit=1)
-    assert name == "rfnn" and "gslbench.methods.rfnn.classifier.RFNNClassifier" in rest
-    for param, default in method_parameters(RFNNClassifier).items():
-        assert f"{param}={default!r}" in rest
+    assert lines[0] == "rfnn  (gslbench.methods.rfnn.classifier.RFNNClassifier)"
+    params = method_parameters(RFNNClassifier)
+    listed = [line.split() for line in lines[1:] if line.startswith("    ") and not line.startswith("     ")]
+    assert [words[0] for words in listed] == list(params)  # one line per parameter, in order, then wrapped text
+    text = " ".join(" ".join(line.split()) for line in lines[1:])
+    for param, default in params.items():
+        assert f"{param} = {default!r}" in text
+    assert "patience = None None or an integer >= 1" in text
+    assert "phi = 0.5 a number in [0, 1)" in text
+
+
+def test_gslbench_methods_wraps_to_the_terminal_width(monkeypatch, capsys):
+    _fake_registry(monkeypatch, rfnn="gslbench.methods.rfnn:RFNNClassifier")
+    monkeypatch.setenv("COLUMNS", "50")
+    assert main(["methods"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert max(len(line) for line in lines[1:]) <= 50
+    assert "        None or an integer >= 1" in lines  # too narrow for two columns: the constraint on its own line

@@ -187,8 +187,9 @@ def test_decision_function_is_per_room_and_predict_is_its_argmax(fitted, small_d
     scores = fitted.decision_function(X)
     assert scores.shape == (5, 10) and np.all(np.isfinite(scores))
     assert np.array_equal(fitted.predict(X), fitted.classes_[np.argmax(scores, axis=1)])
-    # unfitted legs go through the same recall
-    assert np.allclose(fitted.decision_function(X.legs), scores)
+    # prepare is the same fitted or not: the search is recall, in decision_function / predict
+    unfitted = DriftMatchClassifier().prepare(small_dataset.runs("test")[:5])
+    assert all(np.array_equal(a.points, b.points) and np.array_equal(a.starts, b.starts) for a, b in zip(unfitted, X))
 
 
 def test_scikit_learn_conventions_and_registry():

@@ -186,9 +186,10 @@ def test_real_clouds_match_the_oracle(small_dataset):
     km = KohonenClassifier(map_shape=(6, 6), iterations=500, shift_range_m=0.3, random_state=0)
     km.fit(km.prepare(small_dataset.runs("train")), small_dataset.labels[small_dataset.indices("train")])
     test = small_dataset.indices("test")
-    fit = km.prepare([small_dataset.run(int(i)) for i in test[::20]])  # 2 sets, rooms 0 and 5
-    for i, cloud in enumerate(fit.clouds):
+    moved = km.prepare_fitted(km.prepare([small_dataset.run(int(i)) for i in test[::20]]))  # 2 sets, rooms 0 and 5
+    scores = km.scores(moved)
+    for i, cloud in enumerate(moved.clouds):
         for room, nodes in enumerate(km.nodes_):
             score, index = oracle(cloud, nodes, km.shifts_, km.rotations_)
-            assert fit.scores[i, room] == score
-            assert np.array_equal(fit.shifts[i, room], km.shifts_[index])
+            assert scores[i, room] == score
+            assert np.array_equal(moved.shifts[i, room], km.shifts_[index])

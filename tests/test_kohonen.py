@@ -1,4 +1,4 @@
-"""The Kohonen baseline (``gslbench.methods.kohonen.classifier``): pruning, the prepare/predict split, learning, sklearn behaviour."""
+"""The Kohonen baseline (``gslbench.methods.kohonen.classifier``): pruning, the declared phases, learning, sklearn behaviour."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ from sklearn.model_selection import cross_val_score
 
 from gslbench.datasets.errors import InputError
 from gslbench.methods.base import load_method
-from gslbench.methods.kohonen.fine_shift import nearest_node_score
-from gslbench.methods.kohonen.classifier import KohonenClassifier, KohonenFit
+from gslbench.methods.kohonen.classifier import FineShifted, KohonenClassifier
+from gslbench.methods.kohonen.fine_shift import fine_shift_search, nearest_node_score, rotate_about_centroid
 
 FAST = dict(map_shape=(5, 5), iterations=400)
 
@@ -56,24 +56,32 @@ def test_pruning_removes_exactly_the_nodes_winning_too_few_points(min_wins):
     assert unpruned.synapses().connections == unpruned.synapses().free_parameters == 2 * 2 * 36
 
 
-# ---------------------------------------------------------------------- prepare / predict contract
-def test_prepare_returns_clouds_unfitted_and_scores_fitted(small):
+# ---------------------------------------------------------------------- the declared phases
+def test_prepare_gives_clouds_fitted_or_not_and_fine_shifting_is_prepare_fitted(small):
     train, y, test, y_test, runs = small
     km = KohonenClassifier(**FAST)
     assert isinstance(train, list) and train[0].shape[1] == 2 and np.allclose(train[0].min(axis=0), 0)
     km.fit(train, y)
-    fit = km.prepare(runs)
-    assert isinstance(fit, KohonenFit) and fit.scores.shape == (len(runs), 10) and len(fit) == len(runs)
-    assert np.array_equal(km.predict(fit), km.predict(test))
-    assert np.array_equal(km.decision_function(fit), -fit.scores)
-    assert np.array_equal(km.predict(fit), km.classes_[np.argmax(km.decision_function(test), axis=1)])
-    # a best fit is never worse than no shift at all, and shifts stay on the lattice
+    again = km.prepare(runs)  # the same type and values once fitted
+    assert isinstance(again, list) and all(np.array_equal(a, b) for a, b in zip(again, test))
+    moved = km.prepare_fitted(again)
+    assert isinstance(moved, FineShifted) and moved.shifts.shape == (len(runs), 10, 2) and len(moved) == len(runs)
+    assert np.array_equal(km.predict(moved), km.predict(test))
+    assert np.array_equal(km.decision_function(moved), km.decision_function(test))
+    assert np.array_equal(km.predict(moved), km.classes_[np.argmax(km.decision_function(test), axis=1)])
+    assert np.abs(moved.shifts).max() <= 0.5 + 1e-12  # shifts stay on the lattice
+
+
+def test_recall_scores_the_fine_shift_searchs_best_fit_bit_for_bit(small):
+    """predict's recall of a moved cloud equals the search's own best score, and is never worse than no move."""
+    train, y, test, _, _ = small
+    km = KohonenClassifier(**FAST).fit(train, y)
+    scores = km.scores(test[:3])
     for i in range(3):
+        found = fine_shift_search(test[i], km.nodes_, km.table_, km.shifts_, km.rotations_)
+        assert np.array_equal(scores[i], found.scores)
         for room, nodes in enumerate(km.nodes_):
-            assert fit.scores[i, room] <= nearest_node_score(test[i], nodes)
-    assert np.abs(fit.shifts).max() <= 0.5 + 1e-12
-    km.fit(fit, y_test)  # a KohonenFit can be trained on too: its clouds are used
-    assert km.weights_.shape == (10, 25, 2)
+            assert scores[i, room] <= nearest_node_score(test[i], nodes)
 
 
 def test_without_fine_shifting_scores_are_plain_mean_distances(small):
@@ -89,9 +97,13 @@ def test_rotations_are_tried_when_asked(small):
     train, y, test, _, _ = small
     plain = KohonenClassifier(**FAST).fit(train, y)
     turned = clone(plain).set_params(shift_rotations_deg=(-6.0, 6.0)).fit(train, y)
-    a, b = plain._recall(test[:4]), turned._recall(test[:4])
-    assert np.all(b.scores <= a.scores)  # more candidates, never a worse best fit
-    assert set(np.unique(b.rotations_deg)) <= {-6.0, 0.0, 6.0} and np.any(b.rotations_deg != 0)
+    a, b = plain.scores(test[:4]), turned.scores(test[:4])
+    assert np.all(b <= a)  # more candidates, never a worse best fit
+    moved = turned.prepare_fitted(test[:4])
+    assert set(np.unique(moved.rotations_deg)) <= {-6.0, 0.0, 6.0} and np.any(moved.rotations_deg != 0)
+    i, room = np.argwhere(moved.rotations_deg != 0)[0]
+    turned_cloud = rotate_about_centroid(test[i], moved.rotations_deg[i, room]) + moved.shifts[i, room]
+    assert b[i, room] == nearest_node_score(turned_cloud, turned.nodes_[room])
 
 
 # ---------------------------------------------------------------------- learning

@@ -5,6 +5,7 @@ method that raises in `fit` gives a failed row while the other cells complete.""
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sqlite3
 import subprocess
@@ -29,12 +30,14 @@ def test_the_plugin_registers_its_entry_points():
 
 def test_gslbench_methods_lists_the_plugin():
     script = shutil.which("gslbench", path=str(Path(sys.executable).parent)) or "gslbench"
-    out = subprocess.run([script, "methods"], capture_output=True, text=True, check=True).stdout
-    lines = {line.split()[0]: line for line in out.splitlines()}
-    assert lines["nearest-centroid"] == (
-        "nearest-centroid  (gslbench_plugin_example.NearestCentroid)  metric='euclidean', shrink=0.0"
-    )
-    assert "raises-in-fit" in lines
+    out = subprocess.run([script, "methods"], capture_output=True, text=True, check=True,
+                         env={**os.environ, "COLUMNS": "100"}).stdout.splitlines()
+    start = out.index("nearest-centroid  (gslbench_plugin_example.NearestCentroid)")
+    assert [" ".join(line.split()) for line in out[start + 1 : start + 3]] == [
+        "metric = 'euclidean' one of 'euclidean', 'manhattan'",
+        "shrink = 0.0 a number in [0, 1)",
+    ]
+    assert "raises-in-fit  (gslbench_plugin_example.RaisesInFit)" in out
 
 
 def test_the_plugin_runs_through_gslbench_run_and_its_failure_is_a_row(tmp_path, capsys):

@@ -41,7 +41,10 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--seed", type=_non_negative_int, default=0, help="seed of the simulated runs (>= 0)")
     show.add_argument("--out", type=Path, help="output PNG (default: ROOM.png)")
 
-    sub.add_parser("methods", help="list the registered methods and their parameters")
+    sub.add_parser("methods", help="list the registered methods, their parameters, defaults and constraints")
+
+    check = sub.add_parser("check", help="check a registered method against the Method contract (for plugin authors)")
+    check.add_argument("method", help="registered method name (see `gslbench methods`)")
 
     run = sub.add_parser("run", help="run a benchmark config")
     run.add_argument("config", type=Path)
@@ -75,6 +78,10 @@ def dispatch(args: argparse.Namespace) -> int:
         from gslbench.benchmark.cli.methods_command import methods_command
 
         return methods_command()
+    if args.command == "check":
+        from gslbench.benchmark.cli.check_command import check_command
+
+        return check_command(args.method)
     if args.command == "run":
         from gslbench.benchmark.cli.run_command import run_command
 

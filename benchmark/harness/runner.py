@@ -3,10 +3,11 @@
 A cell trains one method variant on one dataset's training sets and tests it on every test
 condition: ``"test"`` (the dataset's own test sets) and, with ``[robustness]``, freshly
 generated test sets at other corruptions, initial heading errors or furniture changes. Each
-phase is timed separately (DESIGN.md, "Method interface"): ``prepare`` of the training sets,
-``fit``, then per condition ``prepare`` of the test sets (after ``fit``: the Kohonen method's
-fine shifting needs the trained map) and ``predict``. A cell that raises gives one
-``status="failed"`` row instead; nothing is raised.
+phase the Method interface declares is timed separately, whatever the method
+(docs/architecture.md, "Method interface"): ``prepare`` of the training sets, ``fit``, then per
+condition the test sets' preprocessing (``prepare``, then ``prepare_fitted``, the part that
+needs the fitted model) and ``predict``. A cell that raises gives one ``status="failed"`` row
+instead; nothing is raised.
 
 The open studies (:mod:`gslbench.benchmark.harness.dataset_options`) change what a cell sees, not how it runs:
 with unknown rooms the model is trained on the other rooms, ``accuracy`` is over the test sets
@@ -236,7 +237,8 @@ def top_scores(estimator: Any, X: Any, n_sets: int) -> tuple[str | None, np.ndar
 
 
 def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: bool) -> dict[str, Any]:
-    """Prepare (timed) and predict (timed) a split's test sets with a fitted estimator.
+    """Preprocess (``prepare`` + ``prepare_fitted``, timed together) and predict (timed) a
+    split's test sets with a fitted estimator.
 
     ``accuracy`` is over the test sets of rooms the model was trained on; with ``scores``, each
     set's top score is read after the timed ``predict``.
@@ -244,6 +246,10 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
     y_true = split.labels
     phase.name = f"prepare({cond.name})"
     Xt, prepare_s = split.inputs(estimator)
+    phase.name = f"prepare_fitted({cond.name})"
+    t0 = time.perf_counter()
+    Xt = estimator.prepare_fitted(Xt)
+    prepare_s += time.perf_counter() - t0
     phase.name = f"predict({cond.name})"
     t0 = time.perf_counter()
     y_pred = np.asarray(estimator.predict(Xt))

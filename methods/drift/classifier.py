@@ -20,6 +20,13 @@ learned from the training runs, searching the run's rotation as well as its tran
   wrong room's map bend a run into shape; measured at the paper's corruption it costs
   accuracy (``benchmark/drift_study.py``), so it is an option.
 
+**Phases** (:mod:`gslbench.methods.base`): ``prepare`` splits each run into its legs (the same
+for a fitted or an unfitted estimator); the search of every run against every room's map is
+*recall*, done in ``predict`` / ``decision_function``, not preprocessing. That is our reading:
+the paper counts the Kohonen method's fine shifting as preprocessing (§5.1) because it only
+moves the data before recall, whereas here the search and the score are one computation (the
+best placement's likelihood is the room's score), so it is timed as prediction.
+
 It uses only what the robot knows (mapped points and dead-reckoned poses, in order) and the
 assumption that it turns in place and then drives straight (§2.2.2). Options switch each idea
 on or off for the study (``benchmark/drift_study.py``): ``rotation_range_deg=0`` is
@@ -29,7 +36,6 @@ unregistered, ``leg_correction=True`` adds the per-leg chain (in the maps' regis
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -39,44 +45,25 @@ from gslbench.datasets.characters import gross_shift
 from gslbench.datasets.dataset import Run
 from gslbench.datasets.errors import InputError
 from gslbench.methods.base import Method
-from gslbench.methods.drift.fields import Field, build_field, chain_search, rigid_search
-from gslbench.methods.drift.global_search import CoarseBank, global_candidates
+from gslbench.methods.constraints import Boolean, Integer, Real
 from gslbench.methods.drift.legs import Legs, apply_transforms, split_legs, thin_legs
-from gslbench.methods.param_checks import is_number
 
 #: points of a run used by the rigid refinement of its global placements
 REFINE_POINTS = 200
 
 
 @dataclass(frozen=True)
-class DriftFit:
-    """Recall of prepared sets against every room's map (what a fitted ``prepare`` returns).
-
-    Attributes
-    ----------
-    scores : ndarray of shape (n_sets, n_rooms)
-        Mean log-likelihood per point of each set under each room's map, after alignment.
-    legs : list of Legs
-        The sets' legs (so that ``fit`` can be given a fitted ``prepare``'s output).
-    """
-
-    scores: np.ndarray
-    legs: list[Legs]
-
-    def __len__(self) -> int:
-        return len(self.legs)
-
-
-@dataclass(frozen=True)
 class _Maps:
-    """Fine and coarse fields of every room."""
+    """Fine and coarse fields of every room (``fields.Field``, ``global_search.CoarseBank``)."""
 
-    fine: list[Field]
-    coarse: CoarseBank
+    fine: list[Any]
+    coarse: Any
 
 
 class DriftMatchClassifier(Method):
-    """Drift-robust global self-localisation by per-leg map matching (module docstring).
+    """Drift-robust global self-localisation by map matching (module docstring).
+
+    By default one rigid placement per room; ``leg_correction=True`` adds the per-leg chain.
 
     Parameters
     ----------
@@ -157,41 +144,31 @@ class DriftMatchClassifier(Method):
         self.map_passes = map_passes
         self.map_margin_m = map_margin_m
 
-    # ------------------------------------------------------------------ validation
-    def check_params(self) -> None:
-        """Raise InputError if these params cannot run."""
-        self._check()
-
-    def _check(self) -> None:
-        positive = ("cell_m", "bandwidth_m", "coarse_cell_m", "coarse_bandwidth_m", "rotation_step_deg", "turn_step_deg", "turn_prior_deg")
-        for name in positive:
-            value = getattr(self, name)
-            if not is_number(value) or value <= 0:
-                raise InputError(f"{name} = {value!r}: must be a number > 0")
-        for name in ("rotation_range_deg", "max_turn_error_deg", "map_margin_m"):
-            value = getattr(self, name)
-            if not is_number(value) or value < 0:
-                raise InputError(f"{name} = {value!r}: must be a number >= 0")
-        if not is_number(self.outlier_weight) or not 0 < self.outlier_weight < 1:
-            raise InputError(f"outlier_weight = {self.outlier_weight!r}: must be a number in (0, 1)")
-        for name, lo in (("candidates", 1), ("window_legs", 1), ("max_points", 1), ("map_passes", 0)):
-            value = getattr(self, name)
-            if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < lo:
-                raise InputError(f"{name} = {value!r}: must be an integer >= {lo}")
-        if not isinstance(self.leg_correction, bool):
-            raise InputError(f"leg_correction = {self.leg_correction!r}: must be true or false")
+    _POSITIVE = [Real(0, closed="neither")]
+    _NON_NEGATIVE = [Real(0)]
+    parameter_constraints = {
+        "cell_m": _POSITIVE, "bandwidth_m": _POSITIVE, "coarse_cell_m": _POSITIVE, "coarse_bandwidth_m": _POSITIVE,
+        "outlier_weight": [Real(0, 1, closed="neither")],
+        "rotation_range_deg": _NON_NEGATIVE, "rotation_step_deg": _POSITIVE,
+        "candidates": [Integer(1)],
+        "leg_correction": [Boolean()],
+        "max_turn_error_deg": _NON_NEGATIVE, "turn_step_deg": _POSITIVE, "turn_prior_deg": _POSITIVE,
+        "window_legs": [Integer(1)], "max_points": [Integer(1)], "map_passes": [Integer(0)],
+        "map_margin_m": _NON_NEGATIVE,
+    }
+    # the numerical modules are imported when first needed, so that ``gslbench methods`` stays fast
+    runtime_imports = ("gslbench.methods.drift.fields", "gslbench.methods.drift.global_search")
 
     # ------------------------------------------------------------------ phases
-    def prepare(self, runs: Sequence[Run]) -> list[Legs] | DriftFit:
-        """Legs of every run (unfitted), or their recall against every room's map (fitted)."""
-        legs = [split_legs(run) for run in runs]
-        if not hasattr(self, "maps_"):
-            return legs
-        return DriftFit(self._recall(legs), legs)
+    def prepare(self, runs: Sequence[Run]) -> list[Legs]:
+        """The legs of every run (turn in place, then drive straight, §2.2.2), fitted or not."""
+        return [split_legs(run) for run in runs]
 
-    def fit(self, X: Sequence[Legs] | DriftFit, y: np.ndarray) -> "DriftMatchClassifier":
+    def fit(self, X: Sequence[Legs], y: np.ndarray) -> "DriftMatchClassifier":
         """Build every room's map from its training runs, registered to one another."""
-        self._check()
+        from gslbench.methods.drift.global_search import CoarseBank
+
+        self.check_params()
         legs = _legs(X)
         y = np.asarray(y)
         if len(legs) != len(y) or len(legs) == 0:
@@ -205,11 +182,13 @@ class DriftMatchClassifier(Method):
         self.maps_ = _Maps(fine, CoarseBank.from_fields(coarse, self._radius()))
         return self
 
-    def decision_function(self, X: Sequence[Legs] | DriftFit) -> np.ndarray:
-        """Mean log-likelihood per point of each set under each room, shape (n_sets, n_rooms)."""
-        return X.scores if isinstance(X, DriftFit) else self._recall(_legs(X))
+    def decision_function(self, X: Sequence[Legs]) -> np.ndarray:
+        """Recall: mean log-likelihood per point of each set under each room, shape (n_sets, n_rooms)."""
+        if not hasattr(self, "maps_"):
+            raise InputError("DriftMatchClassifier is not fitted; call fit(prepare(runs), labels) first")
+        return self._recall(_legs(X))
 
-    def predict(self, X: Sequence[Legs] | DriftFit) -> np.ndarray:
+    def predict(self, X: Sequence[Legs]) -> np.ndarray:
         """The room of each set: the map under which its aligned points are likeliest."""
         return self.classes_[np.argmax(self.decision_function(X), axis=1)]
 
@@ -219,7 +198,9 @@ class DriftMatchClassifier(Method):
         # centroid keeps all but far outliers of the built-in rooms (at most 16 m x 12.7 m, §4)
         return 11.0
 
-    def _field(self, points: np.ndarray, coarse: bool) -> Field:
+    def _field(self, points: np.ndarray, coarse: bool) -> Any:
+        from gslbench.methods.drift.fields import build_field
+
         cell, bw = (self.coarse_cell_m, self.coarse_bandwidth_m) if coarse else (self.cell_m, self.bandwidth_m)
         return build_field(points, cell, bw, self.outlier_weight, self.map_margin_m)
 
@@ -237,6 +218,8 @@ class DriftMatchClassifier(Method):
         return np.vstack(placed)
 
     def _maps_of(self, points: np.ndarray) -> _Maps:
+        from gslbench.methods.drift.global_search import CoarseBank
+
         coarse = CoarseBank.from_fields([self._field(points, coarse=True)], self._radius())
         return _Maps([self._field(points, coarse=False)], coarse)
 
@@ -253,6 +236,9 @@ class DriftMatchClassifier(Method):
         The placement is searched with at most ``max_points`` points of the run, then scored
         with all of them.
         """
+        from gslbench.methods.drift.fields import chain_search
+        from gslbench.methods.drift.global_search import global_candidates
+
         if len(full.points) == 0:
             return [(0.0, full.points.copy()) for _ in maps.fine]
         legs = thin_legs(full, self.max_points)
@@ -282,8 +268,10 @@ class DriftMatchClassifier(Method):
             out.append((best_score, best_points))
         return out
 
-    def _refine(self, points: np.ndarray, base: np.ndarray, field: Field, reach: float) -> np.ndarray:
+    def _refine(self, points: np.ndarray, base: np.ndarray, field: Any, reach: float) -> np.ndarray:
         """Local rigid refinement of a global placement: shifts, rotations, finer shifts."""
+        from gslbench.methods.drift.fields import rigid_search
+
         px, py = np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1])
         stages = (
             (np.zeros(1), _square(reach, reach / 4)),
@@ -310,10 +298,8 @@ def _square(reach: float, step: float) -> np.ndarray:
 
 
 def _legs(X: Any) -> list[Legs]:
-    if isinstance(X, DriftFit):
-        return X.legs
     if isinstance(X, (list, tuple)) and all(isinstance(x, Legs) for x in X):
         return list(X)
-    raise InputError("X: expected the output of DriftMatchClassifier.prepare (a list of Legs or a DriftFit); call prepare(runs) first")
+    raise InputError("X: expected the output of DriftMatchClassifier.prepare (a list of Legs); call prepare(runs) first")
 
 

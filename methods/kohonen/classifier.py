@@ -25,51 +25,36 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
-from minisom import MiniSom
-from scipy.spatial import cKDTree
-from sklearn.utils import check_random_state
 
-from gslbench.datasets.dataset import Run
 from gslbench.datasets.errors import InputError
 from gslbench.methods.base import CloudMethod, Synapses
-from gslbench.methods.kohonen.fine_shift import (
-    candidate_rotations,
-    candidate_shifts,
-    fine_shift_search,
-    shift_offsets,
-)
-from gslbench.methods.kohonen.fine_shift_table import DistanceTable
-from gslbench.methods.kohonen.nearest_node import compiled_score
-from gslbench.methods.param_checks import is_int, is_number
+from gslbench.methods.constraints import RANDOM_STATE, Boolean, Integer, ListOf, Options, Real
 
-INITS = ("random", "pca")
+INITS = ("pca", "random")
 
 #: Most candidate translations per rotation (a 201 x 201 lattice); beyond, the search is a bad idea.
 MAX_SHIFTS = 201 * 201
 
 
 @dataclass(frozen=True)
-class KohonenFit:
-    """Recall of prepared test sets against every room's map (what ``prepare`` returns once fitted).
+class FineShifted:
+    """Test clouds with their best fit to every room's map (what ``prepare_fitted`` returns).
 
     Attributes
     ----------
-    scores : ndarray of shape (n_sets, n_rooms)
-        Best-fit score of each set to each room's map: mean distance (metres) from the set's
-        points to the nearest surviving node, after the best fine shift if fine shifting is on.
-        Columns follow ``classes_``; an empty set scores ``inf`` everywhere.
-    shifts : ndarray of shape (n_sets, n_rooms, 2)
-        The chosen translation (metres; zero without fine shifting).
-    rotations_deg : ndarray of shape (n_sets, n_rooms)
-        The chosen rotation about the cloud's centroid (degrees; zero unless rotations are tried).
     clouds : list of ndarray of shape (n_i, 2)
-        The gross-shifted clouds the scores were computed from.
+        The gross-shifted clouds, as ``prepare`` returned them.
+    shifts : ndarray of shape (n_sets, n_rooms, 2)
+        The chosen translation of each cloud for each room's map (metres; zero without fine
+        shifting).
+    rotations_deg : ndarray of shape (n_sets, n_rooms)
+        The chosen rotation about the cloud's centroid, applied before the translation
+        (degrees; zero unless rotations are tried).
     """
 
-    scores: np.ndarray
+    clouds: list[np.ndarray]
     shifts: np.ndarray
     rotations_deg: np.ndarray
-    clouds: list[np.ndarray]
 
     def __len__(self) -> int:
         return len(self.clouds)
@@ -78,19 +63,19 @@ class KohonenFit:
 class KohonenClassifier(CloudMethod):
     """One self-organizing map per room; recall by best fit, with fine shifting and pruning (§5.1).
 
-    ``prepare`` and ``predict`` divide the work so that fine shifting is timed as preprocessing,
-    as the paper counts it (§5.1):
+    The phases (:mod:`gslbench.methods.base`) divide the work so that fine shifting is timed as
+    preprocessing, as the paper counts it (§5.1):
 
-    - ``prepare(runs)`` on an unfitted estimator returns the gross-shifted clouds (a list of
-      arrays of shape (n_i, 2)), like every :class:`~gslbench.methods.base.CloudMethod`;
-    - ``prepare(runs)`` on a fitted one also does the recall, fine shifting included, and
-      returns a :class:`KohonenFit` (the score of every set against every room's map);
-    - ``predict`` and ``decision_function`` accept either a :class:`KohonenFit` (then they only
-      take the argmin) or a list of clouds (then they do the recall themselves, so ``clone``,
-      ``cross_val_score`` and ``GridSearchCV`` work on clouds);
-    - ``fit`` accepts a list of clouds (or a :class:`KohonenFit`, whose clouds it uses), and
-      builds the fine-shift lookup tables: the fine-shift parameters in force at ``fit`` are
-      the ones recall uses.
+    - ``prepare(runs)``: the gross-shifted clouds (a list of arrays of shape (n_i, 2)), like
+      every :class:`~gslbench.methods.base.CloudMethod`, fitted or not;
+    - ``fit(clouds, y)``: one map per room, and the fine-shift lookup tables (the fine-shift
+      parameters in force at ``fit`` are the ones recall uses);
+    - ``prepare_fitted(clouds)``: fine shifting, the search for each cloud's best rotation and
+      translation against each room's map, returned as a :class:`FineShifted` (zero moves
+      without fine shifting);
+    - ``predict`` / ``decision_function``: recall, the mean distance of each moved cloud's
+      points to each room's nearest node, and the best room. Given plain clouds they fine-shift
+      them first, so ``clone``, ``cross_val_score`` and ``GridSearchCV`` work on clouds.
 
     Parameters
     ----------
@@ -134,9 +119,26 @@ class KohonenClassifier(CloudMethod):
         Training points each node wins (is nearest to).
     nodes_ : list of ndarray of shape (n_nodes_r, 2)
         The nodes used at recall (all of them, or those surviving pruning).
-    table_ : gslbench.methods.kohonen.fine_shift.DistanceTable or None
+    table_ : gslbench.methods.kohonen.fine_shift_table.DistanceTable or None
         Distance lookup tables of the fine-shift search (built in ``fit``; None without it).
     """
+
+    parameter_constraints = {
+        "map_shape": [ListOf(Integer(1), length=2, names=("rows", "cols"))],
+        "sigma": [Real(0, closed="neither")],
+        "learning_rate": [Real(0, closed="neither")],
+        "iterations": [Integer(1)],
+        "init": [Options(*INITS)],
+        "fine_shift": [Boolean()],
+        "shift_range_m": [Real(0)],
+        "shift_step_m": [Real(0, closed="neither")],
+        "shift_rotations_deg": [ListOf(Real(-180, 180))],
+        "prune_dormant": [Boolean()],
+        "min_wins": [Integer(1)],
+        "random_state": [*RANDOM_STATE],
+    }
+    runtime_imports = ("minisom", "scipy.spatial", "gslbench.methods.kohonen.fine_shift",
+                       "gslbench.methods.kohonen.fine_shift_table", "gslbench.methods.kohonen.nearest_node")
 
     def __init__(
         self,
@@ -168,58 +170,40 @@ class KohonenClassifier(CloudMethod):
 
     # ------------------------------------------------------------------ validation
     def check_params(self) -> None:
-        """Raise InputError if these params cannot run."""
+        """Raise InputError if these params cannot run (the table, then the shift lattice's size)."""
         self._checked_params()
 
     def _checked_params(self) -> tuple[tuple[int, int], np.ndarray, np.ndarray]:
         """Map shape, candidate shifts and rotations from the params; InputError if invalid."""
-        shape = self.map_shape
-        if not isinstance(shape, (tuple, list)) or len(shape) != 2 or not all(is_int(v) and v >= 1 for v in shape):
-            raise InputError(f"map_shape = {shape!r}: must be two integers >= 1 (rows, cols)")
-        for name in ("sigma", "learning_rate", "shift_step_m"):
-            value = getattr(self, name)
-            if not is_number(value) or not value > 0:
-                raise InputError(f"{name} = {value!r}: must be a number > 0")
-        if not is_number(self.shift_range_m) or not 0 <= self.shift_range_m < math.inf:
-            raise InputError(f"shift_range_m = {self.shift_range_m!r}: must be a number >= 0")
-        for name, minimum in (("iterations", 1), ("min_wins", 1)):
-            value = getattr(self, name)
-            if not is_int(value) or value < minimum:
-                raise InputError(f"{name} = {value!r}: must be an integer >= {minimum}")
-        if self.init not in INITS:
-            raise InputError(f"init = {self.init!r}: choose one of {', '.join(INITS)}")
-        for name in ("fine_shift", "prune_dormant"):
-            if not isinstance(getattr(self, name), (bool, np.bool_)):
-                raise InputError(f"{name} = {getattr(self, name)!r}: must be true or false")
-        rot = self.shift_rotations_deg
-        if not isinstance(rot, (tuple, list)) or not all(is_number(a) and -180 <= a <= 180 for a in rot):
-            raise InputError(f"shift_rotations_deg = {rot!r}: must be a list of angles in [-180, 180] degrees")
+        from gslbench.methods.kohonen.fine_shift import candidate_rotations, candidate_shifts
+
+        super().check_params()
         shifts = candidate_shifts(float(self.shift_range_m), float(self.shift_step_m))
         if len(shifts) > MAX_SHIFTS:
             raise InputError(
                 f"shift_range_m / shift_step_m = {self.shift_range_m!r} / {self.shift_step_m!r}: gives {len(shifts)} "
                 f"translations, more than {MAX_SHIFTS}; use a larger step or a smaller range"
             )
-        return (int(shape[0]), int(shape[1])), shifts, candidate_rotations(rot)
+        return (int(self.map_shape[0]), int(self.map_shape[1])), shifts, candidate_rotations(self.shift_rotations_deg)
 
     # ------------------------------------------------------------------ phases
-    def prepare(self, runs: Sequence[Run]) -> list[np.ndarray] | KohonenFit:
-        """Gross-shifted clouds; once fitted, their recall (fine shifting included) as a :class:`KohonenFit`."""
-        clouds = super().prepare(runs)
-        return self._recall(clouds) if hasattr(self, "nodes_") else clouds
-
-    def fit(self, X: Sequence[np.ndarray] | KohonenFit, y: np.ndarray) -> "KohonenClassifier":
+    def fit(self, X: Sequence[np.ndarray], y: np.ndarray) -> "KohonenClassifier":
         """Train one map per room on the pooled points of its training sets.
 
         Parameters
         ----------
-        X : list of ndarray of shape (n_i, 2), or KohonenFit
-            Gross-shifted training clouds (``prepare`` of an unfitted estimator).
+        X : list of ndarray of shape (n_i, 2)
+            Gross-shifted training clouds (``prepare(runs)``).
         y : ndarray of shape (n_sets,)
             Room label of each set.
         """
+        from sklearn.utils import check_random_state
+
+        from gslbench.methods.kohonen.fine_shift import shift_offsets
+        from gslbench.methods.kohonen.fine_shift_table import DistanceTable
+
         map_shape, shifts, rotations = self._checked_params()
-        clouds = _clouds(X.clouds if isinstance(X, KohonenFit) else X)
+        clouds = _clouds(X)
         y = np.asarray(y)
         if y.shape != (len(clouds),):
             raise InputError(f"y of shape {y.shape}: must hold one label per training set ({len(clouds)})")
@@ -258,6 +242,8 @@ class KohonenClassifier(CloudMethod):
         PCA initialisation spans one standard deviation of the room, and Euclidean geometry is
         kept); the weights are mapped back to metres.
         """
+        from minisom import MiniSom
+
         centre = points.mean(axis=0)
         scale = math.sqrt(float(points.var(axis=0).mean())) or 1.0
         z = (points - centre) / scale
@@ -269,39 +255,68 @@ class KohonenClassifier(CloudMethod):
         som.train(z, int(self.iterations), random_order=True)
         return som.get_weights().reshape(-1, 2) * scale + centre
 
-    def _recall(self, X: Sequence[np.ndarray]) -> KohonenFit:
-        """Score every cloud against every room's map (fine-shifted if the estimator was fitted so)."""
-        if not hasattr(self, "nodes_"):
-            raise InputError("KohonenClassifier is not fitted; call fit(clouds, labels) first")
+    def prepare_fitted(self, X: Sequence[np.ndarray] | FineShifted) -> FineShifted:
+        """Fine shifting (§5.1, preprocessing): each cloud's best move for each room's map.
+
+        The search is exact: the same rotation, translation and score as a brute-force loop
+        over every candidate (:mod:`gslbench.methods.kohonen.fine_shift`). Without fine
+        shifting every move is zero. An empty cloud keeps zero moves.
+        """
+        from gslbench.methods.kohonen.fine_shift import fine_shift_search
+
+        if isinstance(X, FineShifted):
+            return X
+        self._check_fitted()
         clouds = _clouds(X)
         n_rooms = len(self.nodes_)
-        scores = np.full((len(clouds), n_rooms), np.inf)
         shifts = np.zeros((len(clouds), n_rooms, 2))
         rotations = np.zeros((len(clouds), n_rooms))
-        for i, cloud in enumerate(clouds):
+        if self.table_ is not None:
+            for i, cloud in enumerate(clouds):
+                if len(cloud):
+                    found = fine_shift_search(cloud, self.nodes_, self.table_, self.shifts_, self.rotations_)
+                    shifts[i] = self.shifts_[found.index % len(self.shifts_)]
+                    rotations[i] = self.rotations_[found.index // len(self.shifts_)]
+        return FineShifted(clouds=clouds, shifts=shifts, rotations_deg=rotations)
+
+    def scores(self, X: Sequence[np.ndarray] | FineShifted) -> np.ndarray:
+        """Recall: the mean distance (metres) from each moved cloud's points to each room's nearest node.
+
+        Returns
+        -------
+        ndarray of shape (n_sets, n_rooms)
+            Columns follow ``classes_``; an empty cloud scores ``inf`` everywhere. With fine
+            shifting, each score is the fine-shift search's best score, bit for bit.
+        """
+        from gslbench.methods.kohonen.fine_shift import rotate_about_centroid
+        from gslbench.methods.kohonen.nearest_node import compiled_score
+
+        moved = self.prepare_fitted(X)
+        if moved.shifts.shape[1:] != (len(self.nodes_), 2):
+            raise InputError(f"X holds moves for {moved.shifts.shape[1]} rooms, this estimator knows {len(self.nodes_)}; "
+                             "prepare X with this fitted estimator")
+        out = np.full((len(moved), len(self.nodes_)), np.inf)
+        for i, cloud in enumerate(moved.clouds):
             if len(cloud) == 0:
                 continue
-            if self.table_ is None:
-                scores[i] = [compiled_score(cloud, nodes) for nodes in self.nodes_]
-                continue
-            found = fine_shift_search(cloud, self.nodes_, self.table_, self.shifts_, self.rotations_)
-            scores[i] = found.scores
-            shifts[i] = self.shifts_[found.index % len(self.shifts_)]
-            rotations[i] = self.rotations_[found.index // len(self.shifts_)]
-        return KohonenFit(scores=scores, shifts=shifts, rotations_deg=rotations, clouds=clouds)
+            for r, nodes in enumerate(self.nodes_):
+                angle, shift = float(moved.rotations_deg[i, r]), moved.shifts[i, r]
+                points = cloud if self.table_ is None else rotate_about_centroid(cloud, angle) + shift
+                out[i, r] = compiled_score(points, nodes)
+        return out
 
-    def decision_function(self, X: Sequence[np.ndarray] | KohonenFit) -> np.ndarray:
+    def decision_function(self, X: Sequence[np.ndarray] | FineShifted) -> np.ndarray:
         """Room scores of shape (n_sets, n_rooms): minus the best-fit mean distance (higher = better)."""
-        fit = X if isinstance(X, KohonenFit) else self._recall(X)
-        return -fit.scores
+        return -self.scores(X)
 
-    def predict(self, X: Sequence[np.ndarray] | KohonenFit) -> np.ndarray:
+    def predict(self, X: Sequence[np.ndarray] | FineShifted) -> np.ndarray:
         """The room whose map fits each set best (lowest score; the first room on ties)."""
-        fit = X if isinstance(X, KohonenFit) else self._recall(X)
-        if fit.scores.shape[1:] != (len(self.classes_),):
-            raise InputError(f"X holds scores for {fit.scores.shape[1]} rooms, this estimator knows {len(self.classes_)}; "
-                             "prepare X with this fitted estimator")
-        return self.classes_[np.argmin(fit.scores, axis=1)]
+        best = np.argmin(self.scores(X), axis=1)
+        return self.classes_[best]
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "nodes_"):
+            raise InputError("KohonenClassifier is not fitted; call fit(clouds, labels) first")
 
     def synapses(self) -> Synapses:
         """Two weights per surviving node, per room's map (no biases)."""
@@ -313,6 +328,8 @@ class KohonenClassifier(CloudMethod):
 
 def _nearest(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
     """Index of the nearest node of each point."""
+    from scipy.spatial import cKDTree
+
     return cKDTree(nodes).query(points)[1]
 
 

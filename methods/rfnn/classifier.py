@@ -9,22 +9,25 @@ rates (delta-bar-delta). Modern options, off by default: Rprop or Adam, cross-en
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+import numbers
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
-import torch
-from sklearn.utils import check_random_state
-from sklearn.utils.validation import check_is_fitted
 
 from gslbench.datasets.errors import InputError
-from gslbench.methods.rfnn.adaptive_lr import DeltaBarDelta, check_settings
 from gslbench.methods.base import ImageMethod, Synapses
-from gslbench.methods.param_checks import is_int, is_number
-from gslbench.methods.rfnn.network import ACTIVATIONS, RFNN, Region, output_loss
-from gslbench.methods.torch_threads import one_torch_thread
+from gslbench.methods.constraints import RANDOM_STATE, Boolean, Integer, ListOf, Options, Real
+
+if TYPE_CHECKING:  # torch is imported when first needed, so that `gslbench methods` stays fast
+    import torch
+
+    from gslbench.methods.rfnn.network import Region
 
 OPTIMIZERS = ("delta_bar_delta", "rprop", "adam")
 LOSSES = ("squared", "cross_entropy")
+#: the hidden units (the keys of :data:`gslbench.methods.rfnn.network.ACTIVATIONS`)
+ACTIVATIONS = ("sigmoid", "relu")
+_PAIR_NAMES = ("rows", "cols")
 
 
 class RFNNClassifier(ImageMethod):
@@ -120,6 +123,31 @@ class RFNNClassifier(ImageMethod):
     slower.
     """
 
+    parameter_constraints = {
+        "features": [Integer(1), ListOf(Integer(1), min_length=1)],
+        "patch": [Integer(1), ListOf(Integer(1), length=2, names=_PAIR_NAMES)],
+        "overlap": [Integer(0), ListOf(Integer(0), length=2, names=_PAIR_NAMES)],
+        "regions": [None, ListOf(ListOf(Integer(0), length=4, names=("row0", "col0", "n_rows", "n_cols")), min_length=1)],
+        "coupled": [Boolean()],
+        "activation": [Options(*ACTIVATIONS)],
+        "loss": [Options(*LOSSES)],
+        "optimizer": [Options(*OPTIMIZERS)],
+        "learning_rate": [Real(0, closed="neither")],
+        "kappa": [Real(0)],
+        "phi": [Real(0, 1, closed="left")],
+        "theta": [Real(0, 1, closed="left")],
+        "targets": [ListOf(Real(0, 1), length=2, names=("low", "high"))],
+        "init_scale": [Real(0)],
+        "max_epochs": [Integer(0)],
+        "target_error": [None, Real(0, 1)],
+        "target_accuracy": [None, Real(0, 1)],
+        "patience": [None, Integer(1)],
+        "warm_start": [Boolean()],
+        "random_state": [*RANDOM_STATE],
+    }
+    runtime_imports = ("torch", "gslbench.methods.rfnn.network", "gslbench.methods.rfnn.adaptive_lr",
+                       "gslbench.methods.torch_threads")
+
     def __init__(
         self,
         features: int | tuple[int, ...] = 3,
@@ -168,51 +196,30 @@ class RFNNClassifier(ImageMethod):
     def check_params(self) -> None:
         """Raise InputError if these params cannot build a network (on the paper's 29 x 29 image)."""
         self._architecture((29, 29))
-        self._check_training_params()
 
     def _architecture(
         self, image_shape: tuple[int, int]
     ) -> tuple[list[Region], list[int], tuple[int, int], tuple[int, int]]:
-        """Regions, features per region, patch and stride from the params; InputError if invalid."""
-        patch = _pair(self.patch, "patch", minimum=1)
-        overlap = _pair(self.overlap, "overlap", minimum=0)
+        """Regions, features per region, patch and stride from the params; InputError if invalid.
+
+        The constraints table first, then what ties parameters together: the overlap, the
+        regions' place and size, one feature count per region, the targets' order.
+        """
+        super().check_params()
+        patch, overlap = _pair(self.patch), _pair(self.overlap)
         if overlap[0] >= patch[0] or overlap[1] >= patch[1]:
             raise InputError(f"overlap = {self.overlap!r}: must be smaller than patch = {self.patch!r} "
                              "(the patch moves patch - overlap pixels)")
         stride = (patch[0] - overlap[0], patch[1] - overlap[1])
         raw = ((0, 0, *image_shape),) if self.regions is None else self.regions
-        if not isinstance(raw, (tuple, list)) or not raw:
-            raise InputError(f"regions = {self.regions!r}: must be None or a tuple of (row0, col0, n_rows, n_cols)")
         regions = [_region(r, i, image_shape, patch) for i, r in enumerate(raw)]
-        features = [self.features] * len(regions) if is_int(self.features) else self.features
-        if (not isinstance(features, (tuple, list)) or len(features) != len(regions)
-                or not all(is_int(n) and n >= 1 for n in features)):
+        features = [self.features] * len(regions) if _is_int(self.features) else list(self.features)
+        if len(features) != len(regions):
             raise InputError(f"features = {self.features!r}: must be an integer >= 1 "
                              f"or one per region ({len(regions)})")
-        if self.activation not in ACTIVATIONS:
-            raise InputError(f"activation = {self.activation!r}: choose one of {', '.join(ACTIVATIONS)}")
+        if not self.targets[0] < self.targets[1]:
+            raise InputError(f"targets = {self.targets!r}: must be (low, high) with 0 <= low < high <= 1, e.g. (0.1, 0.9)")
         return regions, [int(n) for n in features], patch, stride
-
-    def _check_training_params(self) -> None:
-        """Raise InputError naming the first invalid training parameter."""
-        for name, value, choices in (("loss", self.loss, LOSSES), ("optimizer", self.optimizer, OPTIMIZERS)):
-            if value not in choices:
-                raise InputError(f"{name} = {value!r}: choose one of {', '.join(choices)}")
-        if not is_number(self.learning_rate) or self.learning_rate <= 0:
-            raise InputError(f"learning_rate = {self.learning_rate!r}: must be a number > 0 (paper: 0.002-0.004)")
-        targets = self.targets
-        if (not isinstance(targets, (tuple, list)) or len(targets) != 2 or not all(is_number(t) for t in targets)
-                or not 0 <= targets[0] < targets[1] <= 1):
-            raise InputError(f"targets = {targets!r}: must be (low, high) with 0 <= low < high <= 1, e.g. (0.1, 0.9)")
-        if self.optimizer == "delta_bar_delta":
-            check_settings(self.learning_rate, self.kappa, self.phi, self.theta)
-        if not is_int(self.max_epochs) or self.max_epochs < 0:
-            raise InputError(f"max_epochs = {self.max_epochs!r}: must be an integer >= 0")
-        for name, value in (("target_error", self.target_error), ("target_accuracy", self.target_accuracy)):
-            if value is not None and (not is_number(value) or not 0 <= value <= 1):
-                raise InputError(f"{name} = {value!r}: must be None or a number in [0, 1]")
-        if self.patience is not None and (not is_int(self.patience) or self.patience < 1):
-            raise InputError(f"patience = {self.patience!r}: must be None or an integer >= 1")
 
     # ------------------------------------------------------------------ fit
     def fit(self, X: np.ndarray, y: np.ndarray) -> "RFNNClassifier":
@@ -220,11 +227,15 @@ class RFNNClassifier(ImageMethod):
 
         With ``warm_start`` and a fitted network, training continues from the current weights.
         """
+        import torch
+
+        from gslbench.methods.torch_threads import one_torch_thread
+
         x = _images(X)
         y = np.asarray(y)
         if y.shape != (len(x),):
             raise InputError(f"y of shape {y.shape}: must hold one label per image ({len(x)})")
-        self._check_training_params()
+        self._architecture(tuple(x.shape[1:]))
         if self.warm_start and hasattr(self, "network_"):
             if tuple(x.shape[1:]) != self.image_shape_:
                 raise InputError(f"X images of shape {tuple(x.shape[1:])}: "
@@ -244,6 +255,12 @@ class RFNNClassifier(ImageMethod):
         return self
 
     def _initialize(self, image_shape: tuple[int, int], classes: np.ndarray) -> None:
+        import torch
+        from sklearn.utils import check_random_state
+
+        from gslbench.methods.rfnn.adaptive_lr import DeltaBarDelta
+        from gslbench.methods.rfnn.network import RFNN
+
         regions, features, patch, stride = self._architecture(image_shape)
         if len(classes) < 2:
             raise InputError(f"y has {len(classes)} class; the RFNN needs at least 2 rooms")
@@ -268,6 +285,10 @@ class RFNNClassifier(ImageMethod):
 
     def _train(self, x: torch.Tensor, target: torch.Tensor, index: torch.Tensor) -> None:
         """Full-batch back-propagation, one update per epoch (§4.2), until a stop condition."""
+        import torch
+
+        from gslbench.methods.rfnn.network import output_loss
+
         self.stop_reason_ = "max_epochs"
         for _ in range(self.max_epochs):
             self.optimizer_.zero_grad(set_to_none=True)
@@ -306,7 +327,7 @@ class RFNNClassifier(ImageMethod):
         Continue training with ``set_params(warm_start=True).fit(X, y)``.
         """
         self._check_region(region)
-        if not is_int(n) or n < 1:
+        if not _is_int(n) or n < 1:
             raise InputError(f"n = {n!r}: must be an integer >= 1")
         kept = range(self.network_.features[region])
         self.network_.resize_region(region, kept, int(n), self.generator_, self.optimizer_)
@@ -316,8 +337,8 @@ class RFNNClassifier(ImageMethod):
         """Remove features (by index within the region) from the fitted network; the rest is kept exactly."""
         self._check_region(region)
         n = self.network_.features[region]
-        drop = {feature} if is_int(feature) else set(feature)
-        if not drop or not all(is_int(f) and 0 <= f < n for f in drop) or len(drop) >= n:
+        drop = {feature} if _is_int(feature) else set(feature)
+        if not drop or not all(_is_int(f) and 0 <= f < n for f in drop) or len(drop) >= n:
             raise InputError(f"feature = {feature!r}: must name features 0..{n - 1} of region {region}, "
                              "leaving at least one")
         self.network_.resize_region(region, [f for f in range(n) if f not in drop], 0, self.generator_, self.optimizer_)
@@ -326,7 +347,7 @@ class RFNNClassifier(ImageMethod):
     def _check_region(self, region: int) -> None:
         if not hasattr(self, "network_"):
             raise InputError("the RFNN is not fitted; call fit before adding or pruning features")
-        if not is_int(region) or not 0 <= region < len(self.network_.regions):
+        if not _is_int(region) or not 0 <= region < len(self.network_.regions):
             raise InputError(f"region = {region!r}: must be 0..{len(self.network_.regions) - 1}")
 
     @property
@@ -337,6 +358,11 @@ class RFNNClassifier(ImageMethod):
     # ------------------------------------------------------------------ recall (§4.2)
     def decision_function(self, X: np.ndarray) -> np.ndarray:
         """Sigmoid output of every output neuron, of shape (n_sets, n_classes)."""
+        import torch
+        from sklearn.utils.validation import check_is_fitted
+
+        from gslbench.methods.torch_threads import one_torch_thread
+
         check_is_fitted(self, "network_")
         x = _images(X)
         if tuple(x.shape[1:]) != self.image_shape_:
@@ -360,6 +386,8 @@ class RFNNClassifier(ImageMethod):
         The paper's largest net (one 29 x 29 region, 4 features, 5 x 5 patch, overlap 4, 10
         rooms) has 100 + 25,000 = 25,100 connections (§5.2), coupled or not.
         """
+        from sklearn.utils.validation import check_is_fitted
+
         check_is_fitted(self, "network_")
         layers = self.network_.synapse_counts()
         return Synapses(
@@ -369,23 +397,25 @@ class RFNNClassifier(ImageMethod):
         )
 
 
-def _region(r: Any, i: int, image_shape: tuple[int, int], patch: tuple[int, int]) -> Region:
-    """Validate the i-th (row0, col0, n_rows, n_cols) rectangle of ``regions``."""
-    if not isinstance(r, (tuple, list)) or len(r) != 4 or not all(is_int(v) for v in r):
-        raise InputError(f"regions[{i}] = {r!r}: must be four integers (row0, col0, n_rows, n_cols)")
+def _is_int(value: Any) -> bool:
+    return isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
+
+
+def _region(r: Sequence[int], i: int, image_shape: tuple[int, int], patch: tuple[int, int]) -> Region:
+    """The i-th (row0, col0, n_rows, n_cols) rectangle of ``regions``, checked to lie inside the image and hold a patch."""
+    from gslbench.methods.rfnn.network import Region
+
     region = Region(*(int(v) for v in r))
-    if (region.row0 < 0 or region.col0 < 0 or region.row0 + region.n_rows > image_shape[0]
-            or region.col0 + region.n_cols > image_shape[1]):
+    if region.row0 + region.n_rows > image_shape[0] or region.col0 + region.n_cols > image_shape[1]:
         raise InputError(f"regions[{i}] = {r!r}: must lie inside the {image_shape[0]} x {image_shape[1]} image")
     if region.n_rows < patch[0] or region.n_cols < patch[1]:
         raise InputError(f"regions[{i}] = {r!r}: smaller than patch {patch}; enlarge the region or shrink the patch")
     return region
 
 
-def _pair(value: Any, name: str, minimum: int) -> tuple[int, int]:
-    pair = (value, value) if is_int(value) else value
-    if not isinstance(pair, (tuple, list)) or len(pair) != 2 or not all(is_int(v) and v >= minimum for v in pair):
-        raise InputError(f"{name} = {value!r}: must be an integer >= {minimum} or a pair (rows, cols)")
+def _pair(value: int | Sequence[int]) -> tuple[int, int]:
+    """An int or a (rows, cols) pair, already checked against the constraints table, as a pair."""
+    pair = (value, value) if _is_int(value) else value
     return int(pair[0]), int(pair[1])
 
 

@@ -1,9 +1,11 @@
 """A third-party gslbench plugin: a nearest-centroid classifier of room characters.
 
 It shows everything a plugin author writes: subclass :class:`gslbench.methods.base.ImageMethod` (which
-provides ``prepare``: gross shifting and digitization), store the parameters unchanged in
-``__init__``, and write ``fit`` and ``predict``. Register the class in your own
-``pyproject.toml`` under the entry-point group ``gslbench.methods``.
+provides ``prepare``: gross shifting and digitization), declare each parameter's constraints in
+``parameter_constraints``, store the parameters unchanged in ``__init__``, and write ``fit``
+(which starts with ``self.check_params()``) and ``predict``. Register the class in your own
+``pyproject.toml`` under the entry-point group ``gslbench.methods``, then run
+``gslbench check nearest-centroid``.
 
 ``RaisesInFit`` is a deliberately broken method for gslbench's failed-row test.
 """
@@ -13,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from gslbench.methods.base import ImageMethod, Synapses
+from gslbench.methods.constraints import InstanceOf, Options, Real
 
 
 class NearestCentroid(ImageMethod):
@@ -26,20 +29,16 @@ class NearestCentroid(ImageMethod):
         Fraction in [0, 1) by which each mean is pulled toward the overall mean.
     """
 
+    # read by check_params (the harness skips a cell whose params it refuses) and `gslbench methods`
+    parameter_constraints = {"metric": [Options("euclidean", "manhattan")], "shrink": [Real(0, 1, closed="left")]}
+
     def __init__(self, metric: str = "euclidean", shrink: float = 0.0):
         self.metric = metric
         self.shrink = shrink
 
-    @classmethod
-    def invalid_reason(cls, params: dict) -> str | None:
-        """Refuse metrics this class does not know (the harness then skips the cell)."""
-        metric = params.get("metric", "euclidean")
-        if metric not in ("euclidean", "manhattan"):
-            return f"metric {metric!r} unknown; use 'euclidean' or 'manhattan'"
-        return None
-
     def fit(self, X: np.ndarray, y: np.ndarray) -> "NearestCentroid":
         """Learn one mean character per room from images of shape (n_sets, 29, 29)."""
+        self.check_params()  # InputError naming a bad parameter
         flat = np.asarray(X, dtype=np.float64).reshape(len(X), -1)
         y = np.asarray(y)
         self.classes_ = np.unique(y)
@@ -68,6 +67,8 @@ class RaisesInFit(ImageMethod):
     message : str
         Text of the raised error.
     """
+
+    parameter_constraints = {"message": [InstanceOf(str, "string")]}
 
     def __init__(self, message: str = "this plugin always fails in fit"):
         self.message = message
