@@ -115,3 +115,28 @@ def test_gslbench_methods_wraps_to_the_terminal_width(monkeypatch, capsys):
     lines = capsys.readouterr().out.splitlines()
     assert max(len(line) for line in lines[1:]) <= 50
     assert "        None or an integer >= 1" in lines  # too narrow for two columns: the constraint on its own line
+
+
+@pytest.mark.slow  # a fresh interpreter importing scikit-learn: 1.5-6 s on a shared 2-core machine
+def test_listing_methods_imports_no_numerical_runtime():
+    """`gslbench methods` stays fast: every class loads without torch, numba or MiniSom."""
+    import subprocess
+    import sys
+
+    probe = ("import sys; from gslbench.methods.base import load_all_methods; load_all_methods(); "
+             "print([m for m in ('torch', 'numba', 'minisom') if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-P", "-c", probe], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+class _LazyMethod(ImageMethod):
+    runtime_imports = ("colorsys",)
+
+
+def test_load_method_imports_the_declared_runtime_imports(monkeypatch):
+    """The harness loads a method with `load_method` before it times anything: no phase pays for an import."""
+    import sys
+
+    monkeypatch.delitem(sys.modules, "colorsys", raising=False)
+    monkeypatch.setattr(base, "method_entry_points", lambda: {"lazy": type("EP", (), {"load": lambda self: _LazyMethod})()})
+    assert load_method("lazy") is _LazyMethod and "colorsys" in sys.modules

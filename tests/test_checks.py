@@ -12,19 +12,20 @@ from gslbench.methods.checks import CHECKS, check_method, run_checks
 
 #: every check but the fresh-interpreter import probe (a few seconds each)
 IN_PROCESS = tuple(c for c in CHECKS if c != "no ground-truth imports")
-CORRECT_PLUGINS = ("nearest-centroid",)
+#: the example plugin's deliberately broken method (it raises in fit); every other registered method must pass
+BROKEN_ON_PURPOSE = ("raises-in-fit",)
 BUILTIN = ("cnn", "driftmatch", "kohonen", "mlp", "rfnn")
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", BUILTIN + CORRECT_PLUGINS)
+@pytest.mark.parametrize("name", sorted(set(method_entry_points()) - set(BROKEN_ON_PURPOSE)))
 def test_every_registered_method_passes_check_method(name):
     results = check_method(method_entry_points()[name].load())
     assert [r.name for r in results] == list(CHECKS) and all(r.passed for r in results)
 
 
 def test_the_registry_holds_what_is_checked():
-    assert set(BUILTIN + CORRECT_PLUGINS + ("raises-in-fit",)) <= set(method_entry_points())
+    assert set(BUILTIN + ("nearest-centroid",) + BROKEN_ON_PURPOSE) <= set(method_entry_points())
 
 
 def test_a_correct_method_passes_the_in_process_checks():
