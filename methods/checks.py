@@ -268,7 +268,7 @@ print(json.dumps(sorted(sys.modules)))
 
 def check_no_ground_truth_imports(cls: type, fitted: _Fitted) -> str:
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
-    done = subprocess.run([sys.executable, "-c", _IMPORT_PROBE, cls.__module__, cls.__qualname__],
+    done = subprocess.run([sys.executable, "-P", "-c", _IMPORT_PROBE, cls.__module__, cls.__qualname__],
                           capture_output=True, text=True, env=env, timeout=600)
     if done.returncode != 0:
         last = (done.stderr.strip().splitlines() or ["no output"])[-1]

@@ -115,7 +115,7 @@ def test_a_method_may_declare_a_cell_invalid(tmp_path):
     cells = cells_of(tmp_path, CONFIG.replace('"manhattan"]', '"chebyshev"]'))
     reasons = {c.params.get("metric"): skip_reason(c) for c in cells if c.method == "nearest-centroid"}
     assert reasons["euclidean"] is None
-    assert "metric 'chebyshev' unknown" in reasons["chebyshev"]
+    assert reasons["chebyshev"] == "metric = 'chebyshev': must be one of 'euclidean', 'manhattan'"
 
 
 def test_repeated_cells_and_clashing_variants_are_refused(tmp_path):

@@ -5,8 +5,8 @@ condition: ``"test"`` (the dataset's own test sets) and, with ``[robustness]``, 
 generated test sets at other corruptions, initial heading errors or furniture changes. Each
 phase the Method interface declares is timed separately, whatever the method
 (docs/architecture.md, "Method interface"): ``prepare`` of the training sets, ``fit``, then per
-condition the test sets' preprocessing (``prepare``, then ``prepare_fitted``, the part that
-needs the fitted model) and ``predict``. A cell that raises gives one ``status="failed"`` row
+condition the test sets' preprocessing (``prepare``, then ``prepare_fitted`` where the method
+overrides it: the part that needs the fitted model) and ``predict``. A cell that raises gives one ``status="failed"`` row
 instead; nothing is raised.
 
 The open studies (:mod:`gslbench.benchmark.harness.dataset_options`) change what a cell sees, not how it runs:
@@ -33,7 +33,7 @@ import numpy as np
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.simulator.generate import load_or_generate
 from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
-from gslbench.methods.base import load_method
+from gslbench.methods.base import Method, load_method
 
 from gslbench.benchmark.harness.config import CORRUPTION_AXES, SPEC_AXES, Robustness
 from gslbench.benchmark.harness.matrix import Cell, canonical_json
@@ -246,10 +246,11 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
     y_true = split.labels
     phase.name = f"prepare({cond.name})"
     Xt, prepare_s = split.inputs(estimator)
-    phase.name = f"prepare_fitted({cond.name})"
-    t0 = time.perf_counter()
-    Xt = estimator.prepare_fitted(Xt)
-    prepare_s += time.perf_counter() - t0
+    if getattr(type(estimator), "prepare_fitted", Method.prepare_fitted) is not Method.prepare_fitted:  # declared by the method
+        phase.name = f"prepare_fitted({cond.name})"
+        t0 = time.perf_counter()
+        Xt = estimator.prepare_fitted(Xt)
+        prepare_s += time.perf_counter() - t0
     phase.name = f"predict({cond.name})"
     t0 = time.perf_counter()
     y_pred = np.asarray(estimator.predict(Xt))
