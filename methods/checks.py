@@ -219,7 +219,7 @@ def check_bad_params_refused(cls: type, fitted: _Fitted) -> str:
                 raise AssertionError(f"check_params accepts {where}")
             except InputError as exc:
                 if not str(exc).startswith(name):
-                    raise AssertionError(f"check_params refuses {where} without naming it first: {exc}")
+                    raise AssertionError(f"check_params refuses {where} without naming it first: {exc}") from None
             if not (cls.invalid_reason({name: value}) or "").startswith(name):
                 raise AssertionError(f"invalid_reason does not name {name} for {where}")
             est = cls(**{name: value})
