@@ -101,7 +101,7 @@ def test_a_run_rotated_by_k_sectors_keeps_its_key_and_recovers_k(k):
     m = ScanContextClassifier(max_radius_m=RADIUS, reference="last_pose")
     prepared, moved = m.prepare([base]), m.prepare([rotated])
     # the oracle's grid of the rotated points is the original grid rolled by k sectors
-    assert np.array_equal(oracle_context(rotated.points, np.zeros(2)), np.roll(prepared.contexts[0], k, axis=1))
+    assert np.array_equal(oracle_context(rotated.points, np.zeros(2), count=True), np.roll(prepared.contexts[0], k, axis=1))
     assert np.array_equal(moved.keys, prepared.keys)
     distractors = [bin_centred_run(seed=100 + i) for i in range(12)]
     m.fit(m.prepare([base, *distractors]), np.array([0] + [1 + i % 3 for i in range(12)]))
@@ -125,7 +125,7 @@ def test_reference_last_pose_centres_the_grid_on_the_last_dead_reckoned_position
     run = bin_centred_run(seed=3)
     poses = np.array([[0.0, 0.0, 0.0], [1.53, -2.07, 0.4]])
     run = dataclasses.replace(run, poses_dr=poses)
-    got = ScanContextClassifier(reference="last_pose", max_radius_m=RADIUS).prepare([run]).contexts[0]
+    got = ScanContextClassifier(reference="last_pose", max_radius_m=RADIUS, bin_value="binary").prepare([run]).contexts[0]
     assert np.array_equal(got, oracle_context(run.points, poses[-1, :2]))
 
 

@@ -12,11 +12,15 @@ two stages (§III-C, §III-D):
 
 Parameters carried over from Kim & Kim's experiments (§IV): 20 rings, 60 sectors (6 degrees),
 10 candidates. What a 3-D lidar scan and a 2-D room map do not share was chosen on the tuning
-seeds 90-99, on a validation split of training runs (``benchmark/configs/tuning_scancontext.toml``,
-``reports/tuning/scancontext/``): the maximum radius (Kim & Kim's 80 m is a street scene; a
+seeds 90-99, on held-out runs at the training corruption (12 trained on and 4 held out per
+room; ``benchmark/configs/tuning_scancontext.toml``, ``reports/tuning/scancontext/``): the maximum radius (Kim & Kim's 80 m is a street scene; a
 room is at most 16 m x 12.7 m, §4), the reference point (Kim & Kim's is the sensor: here the
 centroid of the mapped points, or the robot's last dead-reckoned position), and a bin's value
-(Kim & Kim's largest height: here occupancy, or the point count).
+(Kim & Kim's largest height: here occupancy, or the point count). The rule: the variant with the
+highest mean validation accuracy. It was the centroid, 20 m (the whole problem space: its
+diagonal is 20.4 m) and point counts, 96.5 % on the validation runs; occupancy at 20 m 94.3 %,
+any radius of 10-20 m within 2.3 points, 4 m 82.5 %, the last pose at best 57.8 % (the robot
+ends its run anywhere in the room, so its last position moves every ring).
 
 It uses only what the robot knows (mapped points, dead-reckoned poses) and learns nothing but
 the training runs' contexts: a nearest-neighbour method, not a network.
@@ -95,12 +99,13 @@ class ScanContextClassifier(Method):
     candidates : int
         Training runs retrieved by ring key and compared by column shift (Kim & Kim: 10).
     max_radius_m : float
-        Points at or beyond this distance from the reference point are dropped, metres.
+        Points at or beyond this distance from the reference point are dropped, metres
+        (Kim & Kim: 80 m; tuned, module docstring).
     reference : {"centroid", "last_pose"}
-        The grid's centre: the centroid of the mapped points, or the last dead-reckoned pose
-        (where the robot stands when it has to tell its room: Kim & Kim's egocentric choice).
+        The grid's centre: the centroid of the mapped points (tuned), or the last dead-reckoned
+        pose (where the robot stands when it has to tell its room: Kim & Kim's egocentric choice).
     bin_value : {"binary", "count"}
-        A bin's value: occupancy (1 if any mapped point falls in it), or its point count.
+        A bin's value: occupancy (1 if any mapped point falls in it), or its point count (tuned).
 
     Attributes
     ----------
@@ -117,9 +122,9 @@ class ScanContextClassifier(Method):
         rings: int = 20,
         sectors: int = 60,
         candidates: int = 10,
-        max_radius_m: float = 8.0,
+        max_radius_m: float = 20.0,
         reference: str = "centroid",
-        bin_value: str = "binary",
+        bin_value: str = "count",
     ) -> None:
         self.rings = rings
         self.sectors = sectors
