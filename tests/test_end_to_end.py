@@ -43,16 +43,16 @@ def test_reduced_paper_run(tmp_path):
     with (out / "results.csv").open() as f:
         rows = list(csv.DictReader(f))
     n_conditions = 1 + 4 + 5 + 4 + 1  # test, the robustness sweep of paper.toml, none=0
-    assert len(rows) == 10 * n_conditions
+    assert len(rows) == 11 * n_conditions  # rfnn x4, kohonen x4, mlp, cnn, scancontext
     assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows if r["status"] != "ok"]
     test = [r for r in rows if r["condition"] == "test"]
-    assert sorted({r["method"] for r in test}) == ["cnn", "kohonen", "mlp", "rfnn"]
+    assert sorted({r["method"] for r in test}) == ["cnn", "kohonen", "mlp", "rfnn", "scancontext"]
     for r in test:
         assert (r["n_train"], r["n_test"]) == ("30", "20")
         assert (r["test_sonar"], r["test_rotation_deg"], r["test_translation"]) == ("0.15", "18.0", "0.1")
         assert len(json.loads(r["y_pred"])) == 20 and len(json.loads(r["rooms"])) == 10
         assert 0.0 <= float(r["accuracy"]) <= 1.0
-    best = {m: max(float(r["accuracy"]) for r in test if r["method"] == m) for m in ("rfnn", "kohonen", "mlp", "cnn")}
+    best = {m: max(float(r["accuracy"]) for r in test if r["method"] == m) for m in ("rfnn", "kohonen", "mlp", "cnn", "scancontext")}
     assert all(acc >= 0.3 for acc in best.values()), best  # ten rooms: chance is 0.1
     clean = [float(r["accuracy"]) for r in rows if r["condition"] == "robustness:none=0"]
     assert sum(clean) / len(clean) >= 0.3
