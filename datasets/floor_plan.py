@@ -1,0 +1,61 @@
+"""The floor plan a method may be given when it declares ``knows = {"floor_plan"}`` (issue 16).
+
+An occupancy grid of the whole room set or building, in one frame: which cells are free space,
+which are surfaces (walls, furniture edges: where sonar echoes come from), and which room each
+free cell belongs to. Methods that know the floor plan are an upper reference, never mixed with
+those that do not: the paper's methods only ever see the robot's own runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class OccupancyMap:
+    """An occupancy grid with a room label per free cell.
+
+    Cell ``(row, col)`` covers ``x in [x0 + col * resolution, x0 + (col + 1) * resolution)`` and
+    ``y in [y0 + row * resolution, ...)``: row 0 is the south edge.
+
+    Attributes
+    ----------
+    free : ndarray of shape (n_rows, n_cols), bool
+        Free space (inside a room, outside its furniture).
+    surface : ndarray of shape (n_rows, n_cols), bool
+        Occupied cells that touch free space: walls and furniture edges.
+    room : ndarray of shape (n_rows, n_cols), int64
+        Index into :attr:`rooms` of each free cell's room; -1 elsewhere.
+    rooms : tuple of str
+        Room (class) names, label order.
+    resolution : float
+        Cell size, metres.
+    origin : tuple of float
+        ``(x0, y0)``, the south-west corner of cell (0, 0), metres.
+    """
+
+    free: np.ndarray
+    surface: np.ndarray
+    room: np.ndarray
+    rooms: tuple[str, ...]
+    resolution: float
+    origin: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(n_rows, n_cols)``."""
+        return self.free.shape
+
+    def cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Row, column and inside-the-grid mask of points ``xy`` of shape (..., 2)."""
+        col = np.floor((xy[..., 0] - self.origin[0]) / self.resolution).astype(np.int64)
+        row = np.floor((xy[..., 1] - self.origin[1]) / self.resolution).astype(np.int64)
+        inside = (row >= 0) & (row < self.shape[0]) & (col >= 0) & (col < self.shape[1])
+        return np.clip(row, 0, self.shape[0] - 1), np.clip(col, 0, self.shape[1] - 1), inside
+
+    def room_of(self, xy: np.ndarray) -> np.ndarray:
+        """Room index of each point (-1 off the free space), shape ``xy.shape[:-1]``."""
+        row, col, inside = self.cells(xy)
+        return np.where(inside, self.room[row, col], -1)
