@@ -30,6 +30,7 @@ from gslbench.datasets.errors import InputError
 
 if TYPE_CHECKING:
     from gslbench.datasets.dataset import Dataset
+    from gslbench.datasets.floor_plan import OccupancyMap
 
 #: the entry-point group data sources register under
 ENTRY_POINT_GROUP = "gslbench.datasets"
@@ -255,6 +256,12 @@ class DataSource(ABC):
             If the samples cannot be made (e.g. a rooms folder that is gone): the report
             prints the message instead.
         """
+        return None
+
+    def floor_plan(self) -> "OccupancyMap | None":
+        """The occupancy map of the classes a model trains on, in :attr:`Split.classes` order,
+        for methods that declare ``knows = {"floor_plan"}`` (issue 16); ``None``: the source has
+        none (such a method's cells then fail, naming the source)."""
         return None
 
     def dataset(self) -> "Dataset":

@@ -22,7 +22,7 @@ import inspect
 import warnings
 from dataclasses import dataclass, field
 from importlib.metadata import EntryPoint, entry_points
-from typing import Any, Sequence
+from typing import Any, ClassVar, Sequence
 
 import numpy as np
 from sklearn.base import BaseEstimator, ClassifierMixin
@@ -61,7 +61,17 @@ class Method(ClassifierMixin, BaseEstimator):
 
     Subclasses store their parameters unchanged in ``__init__`` (scikit-learn convention),
     learn attributes ending in ``_`` in ``fit``, and return ``self`` from ``fit``.
+
+    Class attributes
+    ----------------
+    knows : frozenset of str
+        What the method knows beyond the robot's own runs. Empty for the paper's methods;
+        ``{"floor_plan"}``: the harness passes the source's occupancy map to ``fit`` as
+        ``floor_plan=`` (:meth:`gslbench.datasets.source.DataSource.floor_plan`), and such a
+        method is an upper reference in another information regime (issue 16).
     """
+
+    knows: ClassVar[frozenset[str]] = frozenset()
 
     def prepare(self, runs: Sequence[Run]) -> Any:
         """Turn runs into this method's input ``X`` (timed as preprocessing)."""

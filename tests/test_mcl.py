@@ -261,3 +261,32 @@ def test_scikit_learn_conventions_and_param_checks():
     assert "initial_heading" in MCLClassifier.invalid_reason({"initial_heading": "north"})
     assert "free_checks" in MCLClassifier.invalid_reason({"free_checks": -1})
     assert MCLClassifier.invalid_reason({}) is None
+
+
+# ---------------------------------------------------------------------- the harness hook
+@pytest.mark.slow
+def test_the_harness_hands_the_floor_plan_to_a_method_that_knows_it(tmp_path):
+    """Through run_cell: the rooms source's occupancy map reaches mcl's fit; a source without
+    a floor plan fails the cell with a line naming it."""
+    from gslbench.benchmark.harness.matrix import Cell, cell_key
+    from gslbench.benchmark.harness.runner import conditions, run_cell
+    from gslbench.datasets.simulator.generate import load_or_generate
+    from gslbench.datasets.simulator.source import RoomsSource
+    from gslbench.datasets.simulator.spec import DatasetSpec
+
+    spec = DatasetSpec(train_per_room=1, test_per_room=1, seed=90)
+    data = load_or_generate(spec, cache_dir=tmp_path)
+    params = {"particles": 200, "random_state": 0}
+
+    class NoPlan(RoomsSource):
+        def floor_plan(self):
+            return None
+
+    rows = {}
+    for name, source in (("rooms", RoomsSource(spec=spec)), ("none", NoPlan(spec=spec))):
+        cell = Cell(source=source, method="mcl", params=params, variant="mcl", key=cell_key(source, "mcl", params))
+        _, (rows[name],) = run_cell(cell, conditions(source, None), str(tmp_path))
+    assert rows["rooms"]["status"] == "ok", rows["rooms"]["error"]
+    assert len(json.loads(rows["rooms"]["y_pred"])) == 10
+    assert rows["none"]["status"] == "failed" and "has none" in rows["none"]["error"] and "floor plan" in rows["none"]["error"]
+    assert RoomsSource(spec=spec, unknown_rooms=("storage",)).floor_plan().rooms == tuple(str(r) for r in data.rooms[:-1])

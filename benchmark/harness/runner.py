@@ -199,6 +199,18 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
     return out
 
 
+def _known(cls: type, cell: Cell, phase: _Phase) -> dict[str, Any]:
+    """What a method that declares ``knows`` gets besides the runs, as ``fit`` keyword arguments
+    (not timed: the map is the source's to supply)."""
+    if "floor_plan" not in getattr(cls, "knows", frozenset()):
+        return {}
+    phase.name = "floor plan"
+    plan = cell.source.floor_plan()
+    if plan is None:
+        raise ValueError(f'{cell.method} knows the floor plan, and [dataset] source = "{cell.source.name}" has none')
+    return {"floor_plan": plan}
+
+
 def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> tuple[str, list[dict[str, Any]]]:
     """Train the cell's method once and test it on every condition.
 
@@ -229,9 +241,10 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
         estimator = cls(**cell.estimator_params(cls))
         phase.name = "prepare(train)"
         X, prepare_train = train.inputs(estimator)
+        fit_params = _known(cls, cell, phase)
         phase.name = "fit"
         t0 = time.perf_counter()
-        estimator.fit(X, train.labels)
+        estimator.fit(X, train.labels, **fit_params)
         train_s = time.perf_counter() - t0
         del X
         phase.name = "synapses"

@@ -22,6 +22,7 @@ from gslbench.datasets.axes import AXES, CORRUPTION_AXES
 from gslbench.datasets.characters import SPACE_HEIGHT_M, SPACE_WIDTH_M
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.floor_plan import OccupancyMap
 from gslbench.datasets.source import UNKNOWN, DataSource, Gallery, Split
 from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
 
@@ -167,6 +168,14 @@ class RoomsSource(DataSource):
         # row 0 of a character is the south edge (§4.3): drawn at the bottom, spanning the problem space
         return Gallery(caption=caption, classes=rooms, rows=rows, origin="lower",
                        extent=(0.0, SPACE_WIDTH_M, 0.0, SPACE_HEIGHT_M))
+
+    def floor_plan(self) -> OccupancyMap:
+        """The trained rooms (the unknown ones left out), side by side in one occupancy grid
+        (:func:`gslbench.datasets.rooms.floor_plan.room_set_floor_plan`)."""
+        from gslbench.datasets.rooms import load_rooms
+        from gslbench.datasets.rooms.floor_plan import room_set_floor_plan
+
+        return room_set_floor_plan([r for r in load_rooms(self.spec.rooms) if r.name not in self.unknown_rooms])
 
     def dataset(self) -> Dataset:
         """Generate the spec's data sets (train and test)."""
