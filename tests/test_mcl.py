@@ -290,3 +290,26 @@ def test_the_harness_hands_the_floor_plan_to_a_method_that_knows_it(tmp_path):
     assert len(json.loads(rows["rooms"]["y_pred"])) == 10
     assert rows["none"]["status"] == "failed" and "has none" in rows["none"]["error"] and "floor plan" in rows["none"]["error"]
     assert RoomsSource(spec=spec, unknown_rooms=("storage",)).floor_plan().rooms == tuple(str(r) for r in data.rooms[:-1])
+
+
+@pytest.mark.slow
+def test_the_report_keeps_floor_plan_methods_in_a_table_of_their_own(tmp_path):
+    import subprocess
+    import sys
+
+    config = tmp_path / "regimes.toml"
+    config.write_text(
+        '[dataset]\nrooms = "builtin"\ntrain_per_room = 2\ntest_per_room = 1\nseeds = [90]\n\n'
+        '[[method]]\nname = "scancontext"\n\n[[method]]\nname = "mcl"\nparams = {particles = 200}\n'
+    )
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "gslbench.benchmark.cli.main", "run", str(config), "--out", str(out), "--quiet"],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    report = (out / "report.md").read_text(encoding="utf-8")
+    summary = report[report.index("## Summary"):]
+    main, plan = summary.split("### With the floor plan", 1)
+    assert "| scancontext" in main and "| mcl" not in main
+    assert "| mcl" in plan.split("\n## ")[0] and "| scancontext" not in plan.split("\n## ")[0]
+    headline = report[report.index("## Headline"):report.index("## Summary")]
+    assert "**Best: scancontext" in headline and "**With the floor plan**" in headline

@@ -30,7 +30,7 @@ CONFIGS = ROOT / "benchmark" / "configs"
 PINNED = {
     ("paper", 0): ("rfnn features=1", 0, "976e727e6850c0b0"),
     ("paper", 1): ("rfnn features=2", 0, "f361c15d81b123da"),
-    ("paper", -1): ("cnn", 4, "5fc640dc5f335bf0"),
+    ("paper", -2): ("cnn", 4, "5fc640dc5f335bf0"),  # -1: scancontext, added after (issue 16)
     ("digits", 0): ("rfnn 3x3 features=1", 0, "ce165f1ded163667"),
     ("digits", 1): ("rfnn 3x3 features=2", 0, "e305bdcdce87f943"),
     ("digits", -1): ("mlp", 4, "50abbe65223fa9d7"),

@@ -12,6 +12,7 @@ from typing import Iterable
 import pandas as pd
 
 from gslbench.datasets.axes import AXES
+from gslbench.methods.base import load_method
 
 from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report import figures as figs
@@ -20,14 +21,31 @@ from gslbench.benchmark.report.context import ReportContext, fmt_value
 from gslbench.benchmark.report.tables import num, pct, signed
 
 
+def knows_floor_plan(method: str) -> bool:
+    """Whether a method declares it knows the floor plan (``knows``; unloadable: no)."""
+    try:
+        return "floor_plan" in getattr(load_method(method), "knows", frozenset())
+    except Exception:  # noqa: BLE001 -- a method missing here is reported as missing elsewhere
+        return False
+
+
+def _with_plan(table: pd.DataFrame) -> pd.Series:
+    return table["method"].map(knows_floor_plan).astype(bool)
+
+
 def headline(ctx: ReportContext) -> str:
-    """At a glance: the best method, its accuracy, its cost, how it holds at the largest corruption."""
+    """At a glance: the best method, its accuracy, its cost, how it holds at the largest corruption.
+
+    Methods that know the floor plan (issue 16) are another information regime: the best is
+    chosen without them when any other method has results, and they get a line of their own.
+    """
     lines = ["## Headline", ""]
     problems = _problem_summary(ctx)
     if ctx.table.empty:
         lines.append("- **No successful result** in the database.")
     else:
-        top = ctx.ranked.iloc[0]
+        plan = _with_plan(ctx.ranked)
+        top = ctx.ranked[~plan].iloc[0] if (~plan).any() else ctx.ranked.iloc[0]
         n_test = ctx.n_test(top["method"], top["params"])
         on = f"the {n_test} test sets" if n_test else "the test sets"
         lines.append(f"- **Best: {top['variant']}** — {pct(top['accuracy_pct'], top['accuracy_ci'])} % accuracy on "
@@ -42,6 +60,10 @@ def headline(ctx: ReportContext) -> str:
             each = " · ".join(f"{r['variant']} {pct(r['accuracy_pct'], r['accuracy_ci'])} %"
                               for _, r in ctx.best.iterrows())
             lines.append(f"- **Best of each method:** {each}.")
+        if plan.any() and (~plan).any():
+            ref = ctx.ranked[plan].iloc[0]
+            lines.append(f"- **With the floor plan** (an upper reference, not a competitor): {ref['variant']} "
+                         f"{pct(ref['accuracy_pct'], ref['accuracy_ci'])} %; see [Summary](#summary).")
         lines += [line for line in (extra(ctx) for extra in ctx.headline_lines) if line]
     if problems:
         lines.append(f"- **Problems:** {problems}; see [Missing / failed](#missing--failed).")
@@ -96,8 +118,18 @@ def summary(ctx: ReportContext) -> str | None:
         "Connections are weights between neurons, biases excluded (the paper's synapse count); free parameters "
         "include biases; a range means the count varies over seeds. Times are means over seeds; prediction "
         "ms/set = 1000 · predict_s / n_test.", "",
-        tables.summary_markdown(ctx.table),
-    ])
+    ] + _regime_tables(ctx.table))
+
+
+def _regime_tables(table: pd.DataFrame) -> list[str]:
+    """The summary table; methods that know the floor plan in a table of their own, after it."""
+    plan = _with_plan(table)
+    if not plan.any() or plan.all():
+        return [tables.summary_markdown(table)]
+    return [tables.summary_markdown(table[~plan]), "", "### With the floor plan", "",
+            "These methods are given the rooms' occupancy map, which the others never see: another information "
+            "regime, an upper reference and not a competitor (issue 16).", "",
+            tables.summary_markdown(table[plan])]
 
 
 def _vals(values: Iterable[float]) -> str:
