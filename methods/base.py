@@ -84,10 +84,16 @@ class Method(ClassifierMixin, BaseEstimator):
         Modules the method imports lazily, inside its phases (so that listing methods stays
         fast); :func:`load_method` imports them, so that no phase the harness times pays for an
         import.
+    knows : frozenset of str
+        What the method knows beyond the robot's own runs. Empty for the paper's methods;
+        ``{"floor_plan"}``: the harness passes the source's occupancy map to ``fit`` as
+        ``floor_plan=`` (:meth:`gslbench.datasets.source.DataSource.floor_plan`), and such a
+        method is an upper reference in another information regime (issue 16).
     """
 
     parameter_constraints: ClassVar[Mapping[str, list]] = {}
     runtime_imports: ClassVar[tuple[str, ...]] = ()
+    knows: ClassVar[frozenset[str]] = frozenset()
 
     def prepare(self, runs: Sequence[Run]) -> Any:
         """Turn runs into this method's input ``X`` (timed as preprocessing); the same type fitted or not."""
