@@ -38,7 +38,7 @@ import numpy as np
 from gslbench.datasets.errors import InputError
 from gslbench.methods.base import Method, Synapses, method_parameters
 from gslbench.methods.constraints import Integer, Real, as_constraint, invalid_message
-from gslbench.methods.tiny_rooms import tiny_rooms
+from gslbench.methods.tiny_rooms import tiny_floor_plan, tiny_rooms
 
 #: module prefixes a method must never import: the simulator's and the room files' ground truth
 GROUND_TRUTH_MODULES = ("gslbench.datasets.simulator", "gslbench.datasets.rooms", "gslbench.datasets.buildings")
@@ -68,6 +68,11 @@ class CheckResult:
     detail: str = ""
 
 
+def fit_kwargs(cls: type) -> dict[str, Any]:
+    """What ``fit`` is given beyond (X, y): the tiny rooms' floor plan for a method that knows it."""
+    return {"floor_plan": tiny_floor_plan()} if "floor_plan" in getattr(cls, "knows", frozenset()) else {}
+
+
 class _Fitted:
     """The tiny dataset and one fitted estimator, shared by the checks that need a fit."""
 
@@ -82,7 +87,7 @@ class _Fitted:
         if self.estimator is None:
             est = self.cls()
             X = est.prepare(self.train_runs)
-            returned = est.fit(X, self.y_train)
+            returned = est.fit(X, self.y_train, **fit_kwargs(self.cls))
             if returned is not est:
                 raise AssertionError(f"fit returned {type(returned).__name__}, not the estimator itself")
             self.estimator, self.X_test = est, est.prepare(self.test_runs)
@@ -190,7 +195,7 @@ def _outputs(est: Any, X: Any) -> list[np.ndarray]:
 def check_deterministic(cls: type, fitted: _Fitted) -> str:
     first = fitted.fit()
     second = cls()
-    second.fit(second.prepare(fitted.train_runs), fitted.y_train)
+    second.fit(second.prepare(fitted.train_runs), fitted.y_train, **fit_kwargs(cls))
     a, b = _outputs(first, fitted.X_test), _outputs(second, second.prepare(fitted.test_runs))
     if not all(np.array_equal(x, y, equal_nan=x.dtype.kind == "f") for x, y in zip(a, b)):
         seeded = "the same random_state" if "random_state" in method_parameters(cls) else "the same parameters"
@@ -224,7 +229,7 @@ def check_bad_params_refused(cls: type, fitted: _Fitted) -> str:
                 raise AssertionError(f"invalid_reason does not name {name} for {where}")
             est = cls(**{name: value})
             try:
-                est.fit(est.prepare(fitted.train_runs), fitted.y_train)
+                est.fit(est.prepare(fitted.train_runs), fitted.y_train, **fit_kwargs(cls))
                 raise AssertionError(f"fit accepts {where}; call self.check_params() at the start of fit")
             except InputError:
                 pass
@@ -257,10 +262,11 @@ for part in qualname.split("."):
     obj = getattr(obj, part)
 for name in getattr(obj, "runtime_imports", ()):
     importlib.import_module(name)
-from gslbench.methods.tiny_rooms import tiny_rooms
+from gslbench.methods.tiny_rooms import tiny_floor_plan, tiny_rooms
 train, y, test, _ = tiny_rooms()
 est = obj()
-est.fit(est.prepare(train), y)
+known = {"floor_plan": tiny_floor_plan()} if "floor_plan" in getattr(obj, "knows", ()) else {}
+est.fit(est.prepare(train), y, **known)
 est.predict(est.prepare_fitted(est.prepare(test)))
 print(json.dumps(sorted(sys.modules)))
 """

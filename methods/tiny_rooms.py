@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from gslbench.datasets.dataset import Run
+from gslbench.datasets.floor_plan import OccupancyMap
 
 #: (width, height) of each room, metres
 ROOM_SIZES = ((4.0, 3.0), (8.0, 3.5), (5.5, 6.5))
@@ -59,3 +60,29 @@ def tiny_rooms(seed: int = 0, train_per_room: int = 4, test_per_room: int = 2) -
     train = [(tiny_run(room, rng), room) for room in range(len(ROOM_SIZES)) for _ in range(train_per_room)]
     test = [(tiny_run(room, rng), room) for room in range(len(ROOM_SIZES)) for _ in range(test_per_room)]
     return ([r for r, _ in train], np.array([y for _, y in train]), [r for r, _ in test], np.array([y for _, y in test]))
+
+
+def tiny_floor_plan(resolution: float = 0.05, gap_m: float = 1.0) -> OccupancyMap:
+    """The three rooms' floor plan, side by side west to east, for methods that know it.
+
+    Each room is free space inside its walls; its wall cells (one cell wide, around it) are the
+    surfaces. Rooms are ``gap_m`` apart and from the map's edge, in the order of :data:`ROOM_SIZES`.
+    """
+    widths = [w for w, _ in ROOM_SIZES]
+    n_rows = int(np.ceil((max(h for _, h in ROOM_SIZES) + 2 * gap_m) / resolution))
+    n_cols = int(np.ceil((sum(widths) + gap_m * (len(ROOM_SIZES) + 1)) / resolution))
+    room = np.full((n_rows, n_cols), -1, dtype=np.int64)
+    x0 = gap_m
+    for i, (width, height) in enumerate(ROOM_SIZES):
+        c0, c1 = int(round(x0 / resolution)), int(round((x0 + width) / resolution))
+        r0, r1 = int(round(gap_m / resolution)), int(round((gap_m + height) / resolution))
+        room[r0:r1, c0:c1] = i
+        x0 += width + gap_m
+    free = room >= 0
+    grown = free.copy()
+    grown[1:] |= free[:-1]
+    grown[:-1] |= free[1:]
+    grown[:, 1:] |= grown[:, :-1].copy()
+    grown[:, :-1] |= grown[:, 1:].copy()
+    return OccupancyMap(free=free, surface=grown & ~free, room=room,
+                        rooms=tuple(f"room-{i}" for i in range(len(ROOM_SIZES))), resolution=resolution)

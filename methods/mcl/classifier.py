@@ -25,7 +25,7 @@ from gslbench.methods.base import Method
 from gslbench.methods.mcl.odometry import Firings, firings
 from gslbench.methods.mcl.particle_filter import Belief, FilterSettings, FreeSpace, localize
 from gslbench.methods.mcl.sensor import LikelihoodField
-from gslbench.methods.param_checks import is_int, is_number
+from gslbench.methods.constraints import RANDOM_STATE, Integer, Options, Real
 
 HEADINGS = ("uniform", "believed")
 
@@ -112,27 +112,23 @@ class MCLClassifier(Method):
         self.initial_heading = initial_heading
         self.random_state = random_state
 
+    parameter_constraints = {
+        "particles": [Integer(1)], "free_checks": [Integer(0)],
+        **{name: [Real(0)] for name in ("rotation_noise_deg", "translation_noise", "sonar_noise", "jitter_m",
+                                         "jitter_deg", "clearance_m", "z_rand")},
+        **{name: [Real(0, closed="neither")] for name in ("sigma_hit_m", "z_hit", "max_range_m", "max_distance_m")},
+        "alpha_slow": [Real(0, 1)], "alpha_fast": [Real(0, 1)],
+        "initial_heading": [Options(*HEADINGS)],
+        "random_state": RANDOM_STATE,
+    }
+
     # ------------------------------------------------------------------ validation
     def check_params(self) -> None:
-        """Raise InputError if these params cannot run."""
-        if not is_int(self.particles) or self.particles < 1:
-            raise InputError(f"particles = {self.particles!r}: must be an integer >= 1")
-        if not is_int(self.free_checks) or self.free_checks < 0:
-            raise InputError(f"free_checks = {self.free_checks!r}: must be an integer >= 0")
-        for name in ("rotation_noise_deg", "translation_noise", "sonar_noise", "jitter_m", "jitter_deg", "clearance_m", "z_rand"):
-            value = getattr(self, name)
-            if not is_number(value) or value < 0:
-                raise InputError(f"{name} = {value!r}: must be a number >= 0")
-        for name in ("sigma_hit_m", "z_hit", "max_range_m", "max_distance_m"):
-            value = getattr(self, name)
-            if not is_number(value) or value <= 0:
-                raise InputError(f"{name} = {value!r}: must be a number > 0")
-        if not is_number(self.alpha_slow) or not is_number(self.alpha_fast) or not 0 <= self.alpha_slow < self.alpha_fast <= 1:
-            raise InputError(f"alpha_slow = {self.alpha_slow!r}, alpha_fast = {self.alpha_fast!r}: need 0 <= alpha_slow < alpha_fast <= 1 (AMCL: 0.001, 0.1)")
-        if self.initial_heading not in HEADINGS:
-            raise InputError(f"initial_heading = {self.initial_heading!r}: must be one of {', '.join(HEADINGS)}")
-        if self.random_state is not None and not is_int(self.random_state):
-            raise InputError(f"random_state = {self.random_state!r}: must be an integer or None")
+        """The constraints table, then AMCL's order of the two averages' rates."""
+        super().check_params()
+        if not self.alpha_slow < self.alpha_fast:
+            raise InputError(f"alpha_slow = {self.alpha_slow!r}, alpha_fast = {self.alpha_fast!r}: need "
+                             "0 <= alpha_slow < alpha_fast <= 1 (AMCL: 0.001, 0.1)")
 
     # ------------------------------------------------------------------ phases
     def prepare(self, runs: Sequence[Run]) -> list[Firings]:

@@ -37,7 +37,7 @@ from scipy.spatial import cKDTree
 from gslbench.datasets.dataset import Run
 from gslbench.datasets.errors import InputError
 from gslbench.methods.base import Method
-from gslbench.methods.param_checks import is_int, is_number
+from gslbench.methods.constraints import Integer, Options, Real
 from gslbench.methods.scancontext.descriptor import BIN_VALUES, MAX_DISTANCE, ring_keys, scan_context, shift_distances
 
 REFERENCES = ("centroid", "last_pose")
@@ -133,19 +133,11 @@ class ScanContextClassifier(Method):
         self.reference = reference
         self.bin_value = bin_value
 
-    # ------------------------------------------------------------------ validation
-    def check_params(self) -> None:
-        """Raise InputError if these params cannot run."""
-        for name in ("rings", "sectors", "candidates"):
-            value = getattr(self, name)
-            if not is_int(value) or value < 1:
-                raise InputError(f"{name} = {value!r}: must be an integer >= 1")
-        if not is_number(self.max_radius_m) or not self.max_radius_m > 0:
-            raise InputError(f"max_radius_m = {self.max_radius_m!r}: must be a number > 0")
-        if self.reference not in REFERENCES:
-            raise InputError(f"reference = {self.reference!r}: must be one of {', '.join(REFERENCES)}")
-        if self.bin_value not in BIN_VALUES:
-            raise InputError(f"bin_value = {self.bin_value!r}: must be one of {', '.join(BIN_VALUES)}")
+    parameter_constraints = {
+        "rings": [Integer(1)], "sectors": [Integer(1)], "candidates": [Integer(1)],
+        "max_radius_m": [Real(0, closed="neither")],
+        "reference": [Options(*REFERENCES)], "bin_value": [Options(*BIN_VALUES)],
+    }
 
     # ------------------------------------------------------------------ phases
     def prepare(self, runs: Sequence[Run]) -> ScanContexts:
