@@ -13,7 +13,7 @@ table of their own ("with the floor plan").
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Sequence
+from typing import TYPE_CHECKING, Any, ClassVar, Sequence
 
 import numpy as np
 from scipy import ndimage
@@ -23,9 +23,10 @@ from gslbench.datasets.errors import InputError
 from gslbench.datasets.floor_plan import OccupancyMap
 from gslbench.methods.base import Method
 from gslbench.methods.mcl.odometry import Firings, firings
-from gslbench.methods.mcl.particle_filter import Belief, FilterSettings, FreeSpace, localize
-from gslbench.methods.mcl.sensor import LikelihoodField
 from gslbench.methods.constraints import RANDOM_STATE, Integer, Options, Real
+
+if TYPE_CHECKING:  # numba kernels, imported when first needed (`gslbench methods` stays fast)
+    from gslbench.methods.mcl.particle_filter import Belief
 
 HEADINGS = ("uniform", "believed")
 
@@ -73,6 +74,7 @@ class MCLClassifier(Method):
     """
 
     knows: ClassVar[frozenset[str]] = frozenset({"floor_plan"})
+    runtime_imports: ClassVar[tuple[str, ...]] = ("gslbench.methods.mcl.sensor", "gslbench.methods.mcl.particle_filter")
 
     def __init__(
         self,
@@ -154,17 +156,23 @@ class MCLClassifier(Method):
         self.classes_ = np.unique(y)
         if len(self.classes_) == 0 or self.classes_.min() < 0 or self.classes_.max() >= len(floor_plan.rooms):
             raise InputError(f"fit: labels {self.classes_.tolist()} must index the floor plan's {len(floor_plan.rooms)} rooms")
+        from gslbench.methods.mcl.sensor import LikelihoodField
+
         self.field_ = LikelihoodField.of(floor_plan, float(self.max_distance_m))
         clearance = ndimage.distance_transform_edt(floor_plan.free) * floor_plan.resolution
         rows, cols = np.nonzero(floor_plan.free & (clearance >= self.clearance_m))
         if len(rows) == 0:
             raise InputError(f"fit: no free cell of the floor plan is {self.clearance_m} m from a surface; lower clearance_m")
         centres = np.column_stack([cols + 0.5, rows + 0.5]) * floor_plan.resolution + np.asarray(floor_plan.origin)
+        from gslbench.methods.mcl.particle_filter import FreeSpace
+
         self.free_ = FreeSpace(centres, floor_plan.resolution)
         return self
 
     def beliefs(self, X: Sequence[Firings]) -> list[Belief]:
         """The particles at the end of each run (:class:`~gslbench.methods.mcl.particle_filter.Belief`)."""
+        from gslbench.methods.mcl.particle_filter import FilterSettings, localize
+
         settings = FilterSettings(
             particles=int(self.particles), rotation_sigma=np.radians(self.rotation_noise_deg) / 3.0,
             translation_sigma=self.translation_noise / 3.0, jitter_m=self.jitter_m, jitter_rad=np.radians(self.jitter_deg),
