@@ -21,7 +21,7 @@ from gslbench.datasets.simulator.cspace import FreeSpace, free_space
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.simulator.furniture import change_furniture
-from gslbench.datasets.simulator.robot import explore
+from gslbench.datasets.simulator.robot import ROTATION_ERROR_MODES, explore
 from gslbench.datasets.rooms import Room, load_rooms
 from gslbench.datasets.simulator.sonar import N_SECTORS, RoomGeometry, cone_offsets, map_points, ring_offsets, ring_ranges
 from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
@@ -98,6 +98,7 @@ def simulate_run(model: RoomModel, keys: np.ndarray, corruption: Corruption, spe
     poses_true, poses_dr, sw = explore(
         sp.free, sp.cells, sp.x0, sp.y0, sp.cell, keys, ex.waypoints, ex.min_leg_m, ex.fire_every_m,
         np.radians(corruption.rotation_deg), corruption.translation, np.radians(spec.start_heading_error_deg),
+        ROTATION_ERROR_MODES[spec.rotation_error],
     )
     ring = ring_offsets(so.transducers)
     ranges, rays = ring_ranges(

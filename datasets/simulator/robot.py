@@ -10,6 +10,12 @@ actual move, which is the same process seen from the other side and keeps the ac
 trajectory collision free. Translation corruption is drawn once per straight leg (between two
 stops), rotation corruption once per turn.
 
+§2.2.2 does not say whether a turn's error stays in the heading. ``rotation_error`` picks the
+reading (:data:`ROTATION_ERROR_MODES`): ``"accumulate"`` (the default) keeps every turn's error
+in the believed heading, so errors add up over the run; ``"per_leg"`` gives each leg a fresh
+heading error (the turn's draw) that the next turn replaces; ``"per_run"`` gives the whole run
+one heading error (draw 0 of the turn stream), from its first firing on.
+
 Exploration (§4.1): ``waypoints`` random goals in the robot's free region, each at least
 ``min_leg_m`` from the previous position, with one *south-west leg* inserted at a random place
 in the sequence. The south-west leg drives to the free cell with the smallest ``x + y`` in the
@@ -37,6 +43,9 @@ SW_ROUNDS = 4
 _WAYPOINT_TRIES = 64
 #: firings per run before the simulator refuses the exploration as runaway
 MAX_FIRINGS = 20000
+#: readings of §2.2.2's rotation corruption, by the integer code the kernels take
+ROTATION_ERROR_MODES = {"accumulate": 0, "per_leg": 1, "per_run": 2}
+_ACCUMULATE, _PER_LEG = 0, 1
 
 
 @numba.njit(cache=True)
@@ -74,12 +83,14 @@ def _believed_sw(free, cells, x0, y0, h, delta):
 
 
 @numba.njit(cache=True)
-def _drive(free, x0, y0, h, tx, ty, st, cnt, true, dr, kt, kl, fire_every, c_rot, c_trans, work):
+def _drive(free, x0, y0, h, tx, ty, st, cnt, true, dr, kt, kl, fire_every, c_rot, c_trans, work, mode, base):
     """Drive from the current actual pose to (tx, ty) along a planned collision-free polyline.
 
     ``st`` = [x, y, heading] actual then [x, y, heading] dead-reckoned; ``cnt`` = [firings,
     turns, legs]. Both are updated in place; every stop and every ``fire_every`` of odometer
-    distance appends a firing to ``true`` / ``dr``.
+    distance appends a firing to ``true`` / ``dr``. ``mode`` is a :data:`ROTATION_ERROR_MODES`
+    code; ``base`` is the believed-minus-actual heading that does not come from turns (the start
+    error, plus the run's error in ``"per_run"``).
     """
     path = plan(free, x0, y0, h, st[0], st[1], tx, ty, work)
     for s in range(1, len(path)):
@@ -91,7 +102,12 @@ def _drive(free, x0, y0, h, tx, ty, st, cnt, true, dr, kt, kl, fire_every, c_rot
         heading = np.arctan2(ay, ax)
         turn = _wrap(heading - st[2])
         if turn != 0.0:  # a straight continuation is no turn and gets no error
-            st[5] = _wrap(st[5] + turn - six_sigma(c_rot, kt, cnt[1]))
+            if mode == _ACCUMULATE:
+                st[5] = _wrap(st[5] + turn - six_sigma(c_rot, kt, cnt[1]))
+            elif mode == _PER_LEG:  # this turn's error replaces the last one's
+                st[5] = _wrap(heading + base - six_sigma(c_rot, kt, cnt[1]))
+            else:  # per_run: the heading error never changes
+                st[5] = _wrap(heading + base)
             cnt[1] += 1
         st[2] = heading
         # straight leg: actual = commanded * (1 + e_t); the ring fires by the odometer
@@ -115,7 +131,7 @@ def _drive(free, x0, y0, h, tx, ty, st, cnt, true, dr, kt, kl, fire_every, c_rot
 
 
 @numba.njit(cache=True)
-def explore(free, cells, x0, y0, h, keys, waypoints, min_leg, fire_every, c_rot, c_trans, start_err):
+def explore(free, cells, x0, y0, h, keys, waypoints, min_leg, fire_every, c_rot, c_trans, start_err, mode=0):
     """Simulate one exploration run.
 
     Parameters
@@ -137,6 +153,9 @@ def explore(free, cells, x0, y0, h, keys, waypoints, min_leg, fire_every, c_rot,
         Translation corruption range C_t.
     start_err : float
         Start heading error range in radians (uniform in [-start_err, start_err]).
+    mode : int
+        How turn errors enter the heading: a :data:`ROTATION_ERROR_MODES` code (0, accumulate,
+        is the default).
 
     Returns
     -------
@@ -152,7 +171,10 @@ def explore(free, cells, x0, y0, h, keys, waypoints, min_leg, fire_every, c_rot,
     st[0], st[1] = _random_point(free, cells, x0, y0, h, kp, 0)
     st[2] = 2.0 * np.pi * stream_uniform(ks, 0) - np.pi
     # the lost robot's frame: origin at its start, heading believed with an error (§1.1)
-    st[3], st[4], st[5] = 0.0, 0.0, _wrap(st[2] + start_err * (2.0 * stream_uniform(ks, 1) - 1.0))
+    base = start_err * (2.0 * stream_uniform(ks, 1) - 1.0)
+    if mode != _ACCUMULATE and mode != _PER_LEG:  # per_run: one error, from the first firing on
+        base -= six_sigma(c_rot, kt, 0)
+    st[3], st[4], st[5] = 0.0, 0.0, _wrap(st[2] + base)
     true[0, :] = st[:3]
     dr[0, :] = st[3:]
     cnt = np.array([1, 0, 0], dtype=np.int64)
@@ -165,7 +187,7 @@ def explore(free, cells, x0, y0, h, keys, waypoints, min_leg, fire_every, c_rot,
                 tx, ty = _believed_sw(free, cells, x0, y0, h, st[5] - st[2])
                 if rnd > 0 and np.hypot(tx - st[0], ty - st[1]) <= SW_TOLERANCE_M:
                     break
-                _drive(free, x0, y0, h, tx, ty, st, cnt, true, dr, kt, kl, fire_every, c_rot, c_trans, work)
+                _drive(free, x0, y0, h, tx, ty, st, cnt, true, dr, kt, kl, fire_every, c_rot, c_trans, work, mode, base)
             sw_firing = cnt[0] - 1
         if step < waypoints:
             # candidate k of waypoint `step` is always the same draw: paired across corruption levels
@@ -173,6 +195,6 @@ def explore(free, cells, x0, y0, h, keys, waypoints, min_leg, fire_every, c_rot,
                 tx, ty = _random_point(free, cells, x0, y0, h, kp, 4 + 3 * (step * _WAYPOINT_TRIES + k))
                 if np.hypot(tx - st[0], ty - st[1]) >= min_leg:
                     break
-            _drive(free, x0, y0, h, tx, ty, st, cnt, true, dr, kt, kl, fire_every, c_rot, c_trans, work)
+            _drive(free, x0, y0, h, tx, ty, st, cnt, true, dr, kt, kl, fire_every, c_rot, c_trans, work, mode, base)
     n = cnt[0]
     return true[:n].copy(), dr[:n].copy(), sw_firing

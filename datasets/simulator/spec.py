@@ -15,6 +15,10 @@ from typing import Any, Mapping
 
 from gslbench.datasets.errors import InputError
 
+#: readings of §2.2.2's rotation corruption (the kernel codes are in ``simulator.robot``)
+ROTATION_ERRORS = ("accumulate", "per_leg", "per_run")
+ROTATION_ERROR_DEFAULT = "accumulate"
+
 
 @dataclass(frozen=True)
 class Corruption:
@@ -115,6 +119,10 @@ class DatasetSpec:
         sets keep the room file's floor plan. 0 (the paper's static rooms, §5.3) by default.
     test_furniture_remove : float
         Test sets only: probability that each obstacle is removed. 0 by default.
+    rotation_error : {"accumulate", "per_leg", "per_run"}
+        The reading of §2.2.2's rotation corruption (:mod:`gslbench.datasets.simulator.robot`):
+        every turn's error stays in the heading (default), a fresh error per leg, or one error
+        per run.
     """
 
     rooms: str = "builtin"
@@ -128,11 +136,19 @@ class DatasetSpec:
     seed: int = 0
     test_furniture_shift_m: float = 0.0
     test_furniture_remove: float = 0.0
+    rotation_error: str = "accumulate"
 
     # ------------------------------------------------------------------ hashing
     def to_dict(self) -> dict[str, Any]:
-        """The spec as plain JSON-able data (nested dicts)."""
-        return dataclasses.asdict(self)
+        """The spec as plain JSON-able data (nested dicts).
+
+        ``rotation_error`` is left out at its default, ``"accumulate"``, so that the specs, cache
+        keys and cell keys of every config written before the switch existed stay the same.
+        """
+        d = dataclasses.asdict(self)
+        if d["rotation_error"] == ROTATION_ERROR_DEFAULT:
+            del d["rotation_error"]
+        return d
 
     def canonical_json(self) -> str:
         """Order-independent JSON text of the spec."""
@@ -192,6 +208,13 @@ class DatasetSpec:
             )
         if "test_furniture_remove" in table:
             kwargs["test_furniture_remove"] = _number(table["test_furniture_remove"], f"{where}.test_furniture_remove", 0.0, 1.0)
+        if "rotation_error" in table:
+            if table["rotation_error"] not in ROTATION_ERRORS:
+                raise InputError(
+                    f"{where}.rotation_error = {table['rotation_error']!r}: must be one of "
+                    + ", ".join(f'"{m}"' for m in ROTATION_ERRORS)
+                )
+            kwargs["rotation_error"] = table["rotation_error"]
         if "rooms" in table:
             if not isinstance(table["rooms"], str) or not table["rooms"]:
                 raise InputError(f"{where}.rooms = {table['rooms']!r}: must be \"builtin\" or a folder of room files")
