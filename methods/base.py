@@ -61,7 +61,14 @@ class Method(ClassifierMixin, BaseEstimator):
 
     Subclasses store their parameters unchanged in ``__init__`` (scikit-learn convention),
     learn attributes ending in ``_`` in ``fit``, and return ``self`` from ``fit``.
+
+    ``paired_params`` names the *switches*: parameters that do not change the random draws of
+    training (e.g. a recall-time search, or pruning after training). Variants of a cell that
+    differ only in them get the same ``random_state`` from the harness, so an ablation's
+    difference is the switch's effect, not the seed's.
     """
+
+    paired_params: tuple[str, ...] = ()
 
     def prepare(self, runs: Sequence[Run]) -> Any:
         """Turn runs into this method's input ``X`` (timed as preprocessing)."""

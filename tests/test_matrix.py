@@ -92,23 +92,35 @@ def test_label_changes_the_variant_not_the_key(tmp_path):
     assert {c.variant for c in labelled if c.method == "raises-in-fit"} == {"broken"}
 
 
-def test_random_state_derives_from_the_key():
+def test_random_state_is_paired_across_a_methods_variants():
     class Seeded(ImageMethod):
-        def __init__(self, random_state=None, depth=1):
+        paired_params = ("prune",)
+
+        def __init__(self, random_state=None, depth=1, prune=False):
             self.random_state = random_state
             self.depth = depth
+            self.prune = prune
 
-    from gslbench.benchmark.harness.matrix import Cell
+    from gslbench.benchmark.harness.matrix import Cell, cell_key
     from gslbench.datasets.simulator.spec import DatasetSpec
 
-    cell = Cell(spec=DatasetSpec(), method="x", params={"depth": 2}, variant="x", key="00ff00ff00ff00ff")
-    assert cell.estimator_params(Seeded) == {"depth": 2, "random_state": derived_seed("00ff00ff00ff00ff")}
+    def cell(seed=0, **params):
+        spec = DatasetSpec(seed=seed)
+        return Cell(spec=spec, method="x", params=params, variant="x", key=cell_key(spec, "x", params))
+
+    plain = cell(depth=2)
+    assert plain.estimator_params(Seeded) == {"depth": 2, "random_state": derived_seed(plain.key)}
+    # a switch is paired: same random_state with and without it, so the difference is the switch's
+    assert cell(depth=2, prune=True).estimator_params(Seeded)["random_state"] == derived_seed(plain.key)
+    # any other parameter, or another dataset, gives another seed
+    assert cell(depth=3).estimator_params(Seeded)["random_state"] != derived_seed(plain.key)
+    assert cell(seed=1, depth=2).estimator_params(Seeded)["random_state"] != derived_seed(plain.key)
     assert derived_seed("00ff00ff00ff00ff") != derived_seed("00ff00ff00ff00fe")
     fixed = Cell(spec=DatasetSpec(), method="x", params={"random_state": 7}, variant="x", key="00ff00ff00ff00ff")
     assert fixed.estimator_params(Seeded) == {"random_state": 7}
     from gslbench_plugin_example import NearestCentroid  # takes no random_state: none is added
 
-    assert cell.estimator_params(NearestCentroid) == {"depth": 2}
+    assert plain.estimator_params(NearestCentroid) == {"depth": 2}
 
 
 def test_a_method_may_declare_a_cell_invalid(tmp_path):

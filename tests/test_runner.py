@@ -87,6 +87,16 @@ def test_conditions_vary_one_axis_from_the_test_corruption():
     assert len(needed_specs(cells, rob)) == 5  # shared across cells
 
 
+def test_training_corruption_adds_one_condition_at_the_training_level():
+    conds = conditions(SPEC, Robustness(sonar=(0.3,), training_corruption=True))
+    assert [c.name for c in conds] == ["test", "robustness:sonar=0.3", "robustness:training_corruption=1",
+                                       "robustness:none=0"]
+    at = conds[2].spec
+    assert at.test_corruption == SPEC.train_corruption and at.train_per_room == 0 and at.seed == SPEC.seed
+    assert Robustness(training_corruption=True).to_dict()["training_corruption"] is True
+    assert "training_corruption" not in Robustness().to_dict()  # configs without it keep their key
+
+
 def test_a_cell_gives_one_timed_row_per_condition(fake_data, monkeypatch):
     use_methods(monkeypatch, **{"nearest-centroid": NearestCentroid})
     cell = make_cell("nearest-centroid", {"metric": "manhattan"})
@@ -182,3 +192,26 @@ def test_a_robustness_level_equal_to_the_test_corruption_reuses_the_test_sets(fa
     same = {k: v for k, v in rows[1].items() if k != "condition"}
     assert same == {k: v for k, v in rows[0].items() if k != "condition"}  # tested once, reported for both
     assert len(fake_data) == 3  # the cell's dataset, rotation 0, none
+
+
+class ReadsPositions(ImageMethod):
+    """A cheat: predicts each test set's room from its position in the batch (room-by-room order)."""
+
+    def fit(self, X, y):
+        self.per_room_ = int(np.bincount(np.asarray(y)).max() * SPEC.test_per_room / SPEC.train_per_room)
+        return self
+
+    def predict(self, X):
+        return np.arange(len(X)) // self.per_room_
+
+
+def test_test_sets_reach_the_method_in_a_seeded_random_order(fake_data, monkeypatch):
+    use_methods(monkeypatch, **{"reads-positions": ReadsPositions, "nearest-centroid": NearestCentroid})
+    spec = SPEC.replace(test_per_room=20)
+    cheat = run_cell(make_cell("reads-positions", {}, spec), conditions(spec, None), None)[1][0]
+    assert cheat["status"] == "ok" and cheat["accuracy"] < 0.6  # 1.0 if sets came room by room; chance 1/3
+    honest = run_cell(make_cell("nearest-centroid", {}, spec), conditions(spec, None), None)[1][0]
+    assert json.loads(honest["y_true"]) == sorted(json.loads(honest["y_true"]))  # recorded in stored order
+    assert honest["accuracy"] >= 0.85  # and predictions put back beside their own sets
+    again = run_cell(make_cell("reads-positions", {}, spec), conditions(spec, None), None)[1][0]
+    assert again["y_pred"] == cheat["y_pred"]  # the order is seeded

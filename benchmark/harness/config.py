@@ -35,6 +35,9 @@ SPEC_AXES = {
 SPEC_AXIS_RANGES = {"start_heading_error_deg": (0.0, 180.0), "furniture_shift_m": (0.0, 16.0),
                     "furniture_remove": (0.0, 1.0)}
 ROBUSTNESS_AXES = (*CORRUPTION_AXES, *SPEC_AXES)
+#: ``[robustness] training_corruption = true``: one more condition, the test sets at the training
+#: corruption (all three axes at once; our reading of the paper leaves the test level open, §4)
+TRAINING_CORRUPTION_KEY = "training_corruption"
 EXECUTION_KEYS = ("jobs", "backend", "scheduler")
 BACKENDS = ("loky", "dask")
 
@@ -74,10 +77,13 @@ class Robustness:
     start_heading_error_deg: tuple[float, ...] = ()
     furniture_shift_m: tuple[float, ...] = ()
     furniture_remove: tuple[float, ...] = ()
+    training_corruption: bool = False
 
-    def to_dict(self) -> dict[str, list[float]]:
-        """The axes as lists; a spec axis only when swept (so configs without one keep their key)."""
-        return {a: list(getattr(self, a)) for a in ROBUSTNESS_AXES if a in CORRUPTION_AXES or getattr(self, a)}
+    def to_dict(self) -> dict[str, Any]:
+        """The axes as lists; a spec axis only when swept and ``training_corruption`` only when
+        set (so configs without them keep their key)."""
+        d: dict[str, Any] = {a: list(getattr(self, a)) for a in ROBUSTNESS_AXES if a in CORRUPTION_AXES or getattr(self, a)}
+        return d | ({TRAINING_CORRUPTION_KEY: True} if self.training_corruption else {})
 
 
 @dataclass(frozen=True)
@@ -333,8 +339,12 @@ def _method(table: Mapping[str, Any], where: str) -> MethodEntry:
 def _robustness(table: Any, where: str) -> Robustness:
     if not isinstance(table, Mapping):
         raise InputError(f"{where} must be a table of {', '.join(ROBUSTNESS_AXES)}")
-    _reject_unknown(table, ROBUSTNESS_AXES, where, "[robustness]")
-    axes: dict[str, tuple[float, ...]] = {}
+    _reject_unknown(table, (*ROBUSTNESS_AXES, TRAINING_CORRUPTION_KEY), where, "[robustness]")
+    at_training = table.get(TRAINING_CORRUPTION_KEY, False)
+    if not isinstance(at_training, bool):
+        raise InputError(f"{where}.{TRAINING_CORRUPTION_KEY} = {at_training!r}: must be true (also test at the "
+                         "training corruption) or false")
+    axes: dict[str, Any] = {TRAINING_CORRUPTION_KEY: at_training}
     for axis in ROBUSTNESS_AXES:
         values = table.get(axis, [])
         values = values if isinstance(values, list) else [values]

@@ -43,6 +43,13 @@ def derived_seed(key: str) -> int:
     return int(key, 16) % (2**31)
 
 
+def paired_seed(spec: DatasetSpec, method: str, params: dict[str, Any], paired: tuple[str, ...] = (),
+                options: DatasetOptions | None = None) -> int:
+    """A cell's ``random_state``: the derived seed of its key without the ``paired`` parameters
+    (with none paired, the seed of the cell's own key)."""
+    return derived_seed(cell_key(spec, method, {k: v for k, v in params.items() if k not in paired}, options))
+
+
 @dataclass(frozen=True, eq=False)
 class Cell:
     """One unit of work: train one method variant on one dataset, test it on every condition.
@@ -76,11 +83,17 @@ class Cell:
         return self.spec.seed
 
     def estimator_params(self, method_cls: type) -> dict[str, Any]:
-        """Constructor arguments: :attr:`params`, plus ``random_state`` from the key if the
-        class takes one and the config does not set it."""
+        """Constructor arguments: :attr:`params`, plus ``random_state`` if the class takes one
+        and the config does not set it.
+
+        The ``random_state`` is :func:`paired_seed`: variants that differ only in the method's
+        ``paired_params`` (switches such as the Kohonen's ``prune_dormant``) get the same one, so
+        their difference is the switch's, not the seed's.
+        """
         params = dict(self.params)
         if "random_state" in method_parameters(method_cls) and "random_state" not in params:
-            params["random_state"] = derived_seed(self.key)
+            paired = getattr(method_cls, "paired_params", ())
+            params["random_state"] = paired_seed(self.spec, self.method, self.params, paired, self.options)
         return params
 
 

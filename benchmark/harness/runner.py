@@ -38,6 +38,7 @@ from gslbench.benchmark.harness.config import CORRUPTION_AXES, SPEC_AXES, Robust
 from gslbench.benchmark.harness.matrix import Cell, canonical_json
 from gslbench.benchmark.harness.schema import RESULT_COLUMNS
 from gslbench.benchmark.harness.splits import UNKNOWN, Split, digits_splits, room_split
+from gslbench.benchmark.harness.presentation_order import restore, shuffled_order, take
 
 
 @dataclass(frozen=True)
@@ -74,8 +75,9 @@ def conditions(spec: DatasetSpec, robustness: Robustness | None) -> list[Conditi
     ``"test"`` first; then, if ``robustness`` is given, one condition per axis and value with
     that one axis replaced in the test sets (a corruption axis, or a spec field of
     :data:`~gslbench.benchmark.harness.config.SPEC_AXES`: initial heading error, furniture moved or removed),
-    and ``robustness:none=0`` (all three corruption axes zero). A condition that equals the
-    dataset's own test sets uses them.
+    ``robustness:training_corruption=1`` (the test sets at the training corruption) when the
+    table asks for it, and ``robustness:none=0`` (all three corruption axes zero). A condition
+    that equals the dataset's own test sets uses them.
     """
     out = [Condition("test", spec)]
     if robustness is None:
@@ -92,6 +94,8 @@ def conditions(spec: DatasetSpec, robustness: Robustness | None) -> list[Conditi
     for axis, field in SPEC_AXES.items():
         for value in getattr(robustness, axis):
             out.append(Condition(f"robustness:{axis}={value:g}", at(**{field: value})))
+    if robustness.training_corruption:
+        out.append(Condition("robustness:training_corruption=1", at(spec.train_corruption)))
     out.append(Condition("robustness:none=0", at(Corruption(0.0, 0.0, 0.0))))
     return out
 
@@ -235,21 +239,25 @@ def top_scores(estimator: Any, X: Any, n_sets: int) -> tuple[str | None, np.ndar
     return None, None
 
 
-def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: bool) -> dict[str, Any]:
+def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: bool, dataset_key: str) -> dict[str, Any]:
     """Prepare (timed) and predict (timed) a split's test sets with a fitted estimator.
 
-    ``accuracy`` is over the test sets of rooms the model was trained on; with ``scores``, each
-    set's top score is read after the timed ``predict``.
+    The sets are handed over in a seeded random order (:mod:`gslbench.benchmark.harness.presentation_order`),
+    never room by room; predictions and scores are recorded in the stored order. ``accuracy`` is
+    over the test sets of rooms the model was trained on; with ``scores``, each set's top score is
+    read after the timed ``predict``.
     """
     y_true = split.labels
+    order = shuffled_order(dataset_key, len(y_true))
     phase.name = f"prepare({cond.name})"
-    Xt, prepare_s = split.inputs(estimator)
+    Xt, prepare_s = take(split, order).inputs(estimator)
     phase.name = f"predict({cond.name})"
     t0 = time.perf_counter()
     y_pred = np.asarray(estimator.predict(Xt))
     predict_s = time.perf_counter() - t0
     if y_pred.shape != y_true.shape:
         raise ValueError(f"predict returned {y_pred.shape} labels for {len(y_true)} test sets")
+    y_pred = restore(y_pred, order)
     known = y_true != UNKNOWN
     out = {
         "n_test": len(y_true), "accuracy": float(np.mean(y_pred[known] == y_true[known])) if known.any() else None,
@@ -260,6 +268,7 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
     if scores:
         phase.name = f"scores({cond.name})"
         source, top = top_scores(estimator, Xt, len(y_true))
+        top = None if top is None else restore(top, order)
         out.update(score_source=source, scores=None if top is None else json.dumps([float(v) for v in top]))
     return out
 
@@ -321,7 +330,8 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
             if key not in tested:
                 phase.name = f"load dataset ({cond.name})"
                 test = _test_split(cell, cond, cache_dir, keep, data)
-                tested[key] = _test(estimator, test, cond, phase, scores=bool(cell.options.unknown_rooms))
+                tested[key] = _test(estimator, test, cond, phase, scores=bool(cell.options.unknown_rooms),
+                                    dataset_key=cell.options.dataset_key(cond.spec))
             row = _base_row(cell, cond)
             row.update(
                 tested[key], n_train=len(train), prepare_train_ms_per_set=_ms_per_set(prepare_train, len(train)),
