@@ -138,6 +138,10 @@ class KohonenClassifier(CloudMethod):
         Distance lookup tables of the fine-shift search (built in ``fit``; None without it).
     """
 
+    #: switches that leave the maps' training draws alone (recall-time search, pruning after
+    #: training): variants differing only in them share a random_state, so they are paired
+    paired_params = ("fine_shift", "shift_range_m", "shift_step_m", "shift_rotations_deg", "prune_dormant", "min_wins")
+
     def __init__(
         self,
         map_shape: tuple[int, int] = (8, 8),
