@@ -268,3 +268,16 @@ def test_cli_report_out_elsewhere_and_missing_database(tmp_path: Path, capsys: p
 def test_runner_shaped_config_gives_title_and_description(problem_report: str) -> None:
     assert problem_report.startswith("# gslbench report: Paper replication\n\nThe paper's protocol.\n")
     assert "Seeds in the config: [0, 1, 2]" in problem_report
+
+
+def test_wording_one_ci_value_and_one_architecture(clean_report: tuple[Path, str]) -> None:
+    from gslbench.benchmark.report import data as rd
+    from gslbench.benchmark.report.sections import ci_range
+    from gslbench.benchmark.report.tables import paper_comparison
+
+    assert ci_range(1.991, 1.989) == "±1.99" and ci_range(1.5, 2.0) == "±1.50 to ±2.00"
+    table = rd.summary(rd.load_report_data(clean_report[0]))
+    claims = list(paper_comparison(table)["Claim (paper section)"])
+    assert "Best RFNN architecture (§5)" in claims  # four architectures ran: which one is best is a finding
+    one = table[(table["method"] != "rfnn") | (table["variant"] == "rfnn features=3")]
+    assert "Best RFNN architecture (§5)" not in list(paper_comparison(one)["Claim (paper section)"])  # one ran: nothing to compare

@@ -131,6 +131,11 @@ def paper_vs_measured(ctx: ReportContext) -> str | None:
     ])
 
 
+def ci_range(lo: float, hi: float) -> str:
+    """"±a to ±b" for a range of CI half-widths, or "±a" when both print the same."""
+    return f"±{lo:.2f}" if f"{lo:.2f}" == f"{hi:.2f}" else f"±{lo:.2f} to ±{hi:.2f}"
+
+
 def why_differ(ctx: ReportContext) -> str:
     """A short paragraph, computed from the data where possible, on where the gap to the paper comes from."""
     parts = ["The paper's ten rooms, its simulator [19-23] and its training schedules are not published in full: "
@@ -138,7 +143,9 @@ def why_differ(ctx: ReportContext) -> str:
     rfnn = ctx.table[ctx.table["method"] == "rfnn"]
     if len(rfnn) and rfnn["accuracy_ci"].notna().any():
         lo, hi = rfnn["accuracy_ci"].min(), rfnn["accuracy_ci"].max()
-        parts.append(f"Over seeds, the RFNN variants' 95 % CIs are ±{lo:.2f} to ±{hi:.2f} points wide, while the "
+        width = ci_range(lo, hi)
+        which = "variant's 95 % CI is" if len(rfnn) == 1 else "variants' 95 % CIs are"
+        parts.append(f"Over seeds, the RFNN {which} {width} points wide, while the "
                      f"paper's whole spread over 1-4 features ({paper.RFNN_FLOOR_PCT:.2f}-{paper.RFNN_BEST_PCT:.2f} %) "
                      "is 4 test sets of one run.")
     if len(ctx.costs):

@@ -131,7 +131,7 @@ def paper_comparison(table: pd.DataFrame) -> pd.DataFrame:
             rows.append((f"RFNN {k} feature{'s' if k > 1 else ''} (§5)", f"better than {paper.RFNN_FLOOR_PCT:.2f} %",
                          _measured(r), _vs_floor(r)))
     rfnn = table[table["method"] == "rfnn"]
-    if len(rfnn):
+    if rfnn["variant"].nunique() > 1:  # with one architecture run, there is no best to compare
         best = rfnn.loc[rfnn["accuracy_pct"].idxmax()]
         rows.append(("Best RFNN architecture (§5)", f"{paper.RFNN_BEST_FEATURES} features", best["variant"],
                      "same" if _params(best).get("features") in (paper.RFNN_BEST_FEATURES, [paper.RFNN_BEST_FEATURES])

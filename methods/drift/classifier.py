@@ -76,7 +76,7 @@ class _Maps:
 
 
 class DriftMatchClassifier(Method):
-    """Drift-robust global self-localisation by per-leg map matching (module docstring).
+    """Drift-robust global self-localisation by rigid map matching (per-leg correction optional; module docstring).
 
     Parameters
     ----------
