@@ -281,3 +281,14 @@ def test_wording_one_ci_value_and_one_architecture(clean_report: tuple[Path, str
     assert "Best RFNN architecture (§5)" in claims  # four architectures ran: which one is best is a finding
     one = table[(table["method"] != "rfnn") | (table["variant"] == "rfnn features=3")]
     assert "Best RFNN architecture (§5)" not in list(paper_comparison(one)["Claim (paper section)"])  # one ran: nothing to compare
+
+
+def test_the_main_condition_is_named_as_our_reading_and_set_beside_the_others(clean_report: tuple[Path, str]) -> None:
+    _, text = clean_report
+    head = section(text, "Headline")
+    assert "at test corruption 15 % / 18° / 10 % (figure 4d's level: our reading" in head
+    versus = section(text, "Paper vs measured")
+    assert "Trained at 5 % / 9° / 5 %, our choice" in versus
+    header = next(line for line in versus.splitlines() if line.startswith("| Variant"))
+    assert [c.strip() for c in header.strip("|").split("|")] == [
+        "Variant", "main test condition (15 % / 18° / 10 %)", "no corruption (0 % / 0° / 0 %)"]

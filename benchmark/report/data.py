@@ -280,9 +280,13 @@ def other_axes(data: ReportData, axis: str) -> dict[str, list[float]]:
 
 def clean_accuracy(data: ReportData, method: str, params: str) -> tuple[float, float]:
     """Mean accuracy (%) and CI of a variant at no test corruption (``robustness:none=0``); NaN if absent."""
+    return condition_accuracy(data, method, params, "robustness:none=0")
+
+
+def condition_accuracy(data: ReportData, method: str, params: str, condition: str) -> tuple[float, float]:
+    """Mean accuracy (%) and CI of a variant's successful rows of one condition; NaN if absent."""
     r = data.results
-    g = r[(r["method"] == method) & (r["params"] == params) & (r["condition"] == "robustness:none=0")
-          & (r["status"] == "ok")]
+    g = r[(r["method"] == method) & (r["params"] == params) & (r["condition"] == condition) & (r["status"] == "ok")]
     return mean_ci(100.0 * g["accuracy"])
 
 

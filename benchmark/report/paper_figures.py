@@ -36,3 +36,8 @@ RFNN4_CONNECTIONS = RFNN4_INPUT_TO_HIDDEN + RFNN4_FEM_TO_OUTPUT
 OCR_HIDDEN = 130_000
 OCR_OUTPUT = 3_000
 OCR_CONNECTIONS = OCR_HIDDEN + OCR_OUTPUT
+
+#: §2.2, figure 4d: the largest corruption of the paper's example characters (C_s 15 %, C_r 18°,
+#: C_t 10 %). The paper states neither its training nor its test corruption (§4 says only that the
+#: test ranges are larger than the training ones): testing at this level is *our reading*.
+FIGURE_4D = (0.15, 18.0, 0.10)

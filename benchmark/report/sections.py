@@ -12,6 +12,7 @@ from typing import Iterable
 
 import pandas as pd
 
+from gslbench.benchmark.report import conditions
 from gslbench.benchmark.report import paper_figures as paper
 from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report import figures as figs
@@ -30,6 +31,8 @@ def headline(ctx: ReportContext) -> str:
         top = ctx.ranked.iloc[0]
         n_test = ctx.n_test(top["method"], top["params"])
         on = f"the {n_test} test sets" if n_test else "the test sets"
+        at = conditions.test_condition_text(ctx)
+        on += f" at {at}" if at else ""
         lines.append(f"- **Best: {top['variant']}** — {pct(top['accuracy_pct'], top['accuracy_ci'])} % accuracy on "
                      f"{on} (mean ± 95 % CI over {top['seeds']} seed{'s' if top['seeds'] > 1 else ''}).")
         lines.append(f"- **Its cost:** {tables.count(top['connections_min'], top['connections_max'])} connections, "
@@ -42,9 +45,13 @@ def headline(ctx: ReportContext) -> str:
             each = " · ".join(f"{r['variant']} {pct(r['accuracy_pct'], r['accuracy_ci'])} %"
                               for _, r in ctx.best.iterrows())
             lines.append(f"- **Best of each method:** {each}.")
+        at_training = rd.condition_accuracy(ctx.data, top["method"], top["params"], "robustness:training_corruption=1")
+        if pd.notna(at_training[0]):
+            lines.append(f"- **Tested at the training corruption instead:** {top['variant']} "
+                         f"{pct(*at_training)} %.")
         sentence = tables.paper_sentence(ctx.table) if ctx.data.kind == "rooms" else None  # the paper's rooms only
         if sentence:
-            lines.append(f"- **Paper:** {sentence}; see [Paper vs measured](#paper-vs-measured).")
+            lines.append(f"- **Paper:** {sentence} (at the main test condition); see [Paper vs measured](#paper-vs-measured).")
     if problems:
         lines.append(f"- **Problems:** {problems}; see [Missing / failed](#missing--failed).")
     return "\n".join(lines)
@@ -125,6 +132,7 @@ def paper_vs_measured(ctx: ReportContext) -> str | None:
         f"The paper reports one run on {paper.PAPER_TEST_SETS} test sets (96.67 % = 174/180, 98.89 % = 178/180: "
         "one test set is 0.56 points); we report the mean ± 95 % CI over seeds. Differences are measured − paper, "
         "in percentage points.", "",
+        *conditions.section_text(ctx),
         tables.markdown(tables.paper_comparison(ctx.table)), "",
         "### Why our figures differ", "",
         why_differ(ctx),
