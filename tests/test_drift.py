@@ -155,9 +155,14 @@ def test_full_rotation_search_is_exactly_rotation_invariant(small_dataset):
     assert np.allclose(moved_scores, scores, atol=1e-6)
 
 
-def test_never_touches_true_poses(small_spec, small_dataset, tmp_path, monkeypatch):
+@pytest.mark.parametrize("params", [
+    {},
+    pytest.param({"leg_correction": True}, marks=pytest.mark.slow),
+    pytest.param({"rotation_range_deg": 180.0}, marks=pytest.mark.slow),
+], ids=["default", "leg_correction", "rotation_180"])
+def test_never_touches_true_poses(params, small_spec, small_dataset, tmp_path, monkeypatch):
     """Through the whole harness path (cache file -> runner -> method): scrambling the true poses
-    and points in the dataset file changes no prediction and no score."""
+    and points in the dataset file changes no prediction, with every search option."""
     import gslbench.benchmark.harness.runner as runner
     from gslbench.benchmark.harness.matrix import Cell, cell_key
 
@@ -167,8 +172,8 @@ def test_never_touches_true_poses(small_spec, small_dataset, tmp_path, monkeypat
         poses_true=rng.normal(size=small_dataset.poses_true.shape),
         points_true=None if small_dataset.points_true is None else rng.normal(size=small_dataset.points_true.shape),
     )
-    cell = Cell(spec=small_spec, method="driftmatch", params={}, variant="driftmatch",
-                key=cell_key(small_spec, "driftmatch", {}))
+    cell = Cell(spec=small_spec, method="driftmatch", params=params, variant="driftmatch",
+                key=cell_key(small_spec, "driftmatch", params))
     rows = []
     for name, data in (("true", small_dataset), ("scrambled", scrambled)):
         folder = tmp_path / name
