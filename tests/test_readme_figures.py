@@ -1,0 +1,117 @@
+"""Every figure of the README's Results table is in a committed report's results.csv.
+
+The README's table is parsed, and each figure (accuracy mean ± 95 % CI over seeds, connections,
+preprocessing ms per set, training s) is recomputed with pandas from the committed
+``reports/<name>/results.csv`` (condition ``test``, status ``ok``) and compared at the printed
+precision. A failure names the README row and column, the printed figure and the recomputed one,
+so that updating the README after regenerating the reports is quick.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from scipy import stats
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+
+#: README row label (its start) -> (report folder, method, the variants' params in row order)
+ROWS = {
+    "RFNN 1 / 2 / 3 / 4 features": ("paper", "rfnn", [{"features": k} for k in (1, 2, 3, 4)]),
+    "Kohonen, gross shift only": ("paper", "kohonen", [{"fine_shift": False, "prune_dormant": False}]),
+    "Kohonen + fine shifting + pruning": ("paper", "kohonen", [{"fine_shift": True, "prune_dormant": True}]),
+    "MLP (841-100-10)": ("paper", "mlp", [{}]),
+    "CNN (LeNet-1-like)": ("paper", "cnn", [{}]),
+    "**driftmatch**": ("drift", "driftmatch", [{}]),
+}
+NUMBER = r"-?\d[\d,]*(?:\.\d+)?"
+
+
+def results_table() -> list[dict[str, str]]:
+    """The rows of the README's first table under ``## Results``, as {header: cell}."""
+    lines = README.read_text(encoding="utf-8").split("## Results", 1)[1].splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("|"))
+    end = next((i for i in range(start, len(lines)) if not lines[i].startswith("|")), len(lines))
+    lines = lines[start:end]
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    return [dict(zip(header, (c.strip() for c in line.strip("|").split("|")))) for line in lines[2:]]
+
+
+def rows_of(report: str, method: str, params: dict) -> pd.DataFrame:
+    r = pd.read_csv(ROOT / "reports" / report / "results.csv")
+    r = r[(r["condition"] == "test") & (r["status"] == "ok") & (r["method"] == method)]
+    return r[r["params"].map(json.loads) == params]
+
+
+def mean_ci(values: pd.Series) -> tuple[float, float]:
+    x = values.to_numpy(dtype=float)
+    return float(x.mean()), float(stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
+
+
+def printed(value: float, like: str) -> str:
+    """``value`` printed as the README prints ``like`` (same decimals, thousands separators)."""
+    decimals = len(like.split(".")[1]) if "." in like else 0
+    return f"{value:,.{decimals}f}" if "," in like or value >= 1000 else f"{value:.{decimals}f}"
+
+
+def check_row(label: str, row: dict[str, str]) -> list[str]:
+    """Each disagreement of one README row with its recomputed figures, as a readable line."""
+    report, method, variants = next(v for k, v in ROWS.items() if label.startswith(k))
+    frames = [rows_of(report, method, p) for p in variants]
+    where = f"README Results, row {label!r}"
+    if any(f.empty for f in frames):
+        return [f"{where}: reports/{report}/results.csv has no ok test rows of {method} {variants}"]
+    problems = []
+    accuracies = re.findall(rf"({NUMBER}) ± ({NUMBER})", row["measured"])
+    if len(accuracies) != len(frames):
+        problems.append(f"{where}, column 'measured': {len(accuracies)} figures for {len(frames)} variants")
+    for (mean_txt, ci_txt), frame, p in zip(accuracies, frames, variants):
+        mean, ci = mean_ci(100.0 * frame["accuracy"])
+        if (printed(mean, mean_txt), printed(ci, ci_txt)) != (mean_txt, ci_txt):
+            problems.append(f"{where}, column 'measured', {method} {p}: README says {mean_txt} ± {ci_txt} %, "
+                            f"reports/{report}/results.csv gives {printed(mean, mean_txt)} ± {printed(ci, ci_txt)} %")
+    sizes = re.findall(NUMBER, row["connections"])
+    if sizes:
+        counts = pd.concat(frames)["connections"].dropna()
+        want = sorted({printed(counts.min(), sizes[0]), printed(counts.max(), sizes[-1])})
+        if sorted(set(sizes)) != want:
+            problems.append(f"{where}, column 'connections': README says {row['connections']}, recomputed "
+                            f"{' – '.join(want)}")
+    for column, field, scale in (("prep. ms/set", "prepare_ms_per_set", 1.0), ("train s", "train_s", 1.0)):
+        figure = re.findall(NUMBER, row[column])
+        if figure:
+            value = scale * pd.concat(frames)[field].mean()  # mean over seeds (and the row's variants)
+            if printed(value, figure[0]) != figure[0]:
+                problems.append(f"{where}, column {column!r}: README says {figure[0]}, reports/{report}/results.csv "
+                                f"gives {printed(value, figure[0])} (mean over seeds{' and variants' if len(frames) > 1 else ''})")
+    return problems
+
+
+def test_the_results_table_has_every_row_it_should():
+    labels = [r["method"] for r in results_table()]
+    assert len(labels) == len(ROWS)
+    for label in labels:
+        assert any(label.startswith(k) for k in ROWS), f"README Results row {label!r}: add it to ROWS with its report"
+
+
+def test_every_results_table_figure_is_in_a_committed_report():
+    problems = [p for row in results_table() for p in check_row(row["method"], row)]
+    assert not problems, "README figures that no committed results.csv holds:\n" + "\n".join(problems)
+
+
+def test_the_check_catches_a_wrong_figure():
+    row = next(r for r in results_table() if r["method"].startswith("MLP"))
+    wrong = dict(row, measured="12.34 ± 5.67 %")
+    assert any("README says 12.34 ± 5.67 %" in p for p in check_row(row["method"], wrong))
+
+
+@pytest.mark.parametrize("figure,value,expected", [(83.666, "83.67", "83.67"), (1280.0, "1,280", "1,280"),
+                                                   (0.164, "0.16", "0.16")])
+def test_printed_matches_the_readmes_precision(figure, value, expected):
+    assert printed(figure, value) == expected
