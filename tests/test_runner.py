@@ -215,3 +215,20 @@ def test_test_sets_reach_the_method_in_a_seeded_random_order(fake_data, monkeypa
     assert honest["accuracy"] >= 0.85  # and predictions put back beside their own sets
     again = run_cell(make_cell("reads-positions", {}, spec), conditions(spec, None), None)[1][0]
     assert again["y_pred"] == cheat["y_pred"]  # the order is seeded
+
+
+def test_validation_holds_out_each_rooms_last_training_runs(fake_data, monkeypatch):
+    from gslbench.benchmark.harness.dataset_options import DatasetOptions
+    from gslbench.benchmark.harness.splits import validation_splits
+
+    train, held = validation_splits(synthetic(SPEC), 1)
+    assert list(train.labels) == [0, 0, 0, 1, 1, 1, 2, 2, 2] and list(held.labels) == [0, 1, 2]
+    full = synthetic(SPEC).runs("train")
+    assert held.runs[0] is not None and np.array_equal(held.runs[1].points, full[7].points)  # room 1's 4th run
+    use_methods(monkeypatch, **{"nearest-centroid": NearestCentroid})
+    spec = SPEC.replace(test_per_room=0)
+    cell = Cell(spec=spec, method="nearest-centroid", params={}, variant="nc", key="k",
+                options=DatasetOptions(validation=1))
+    (row,) = run_cell(cell, conditions(spec, None), None)[1]
+    assert row["status"] == "ok" and (row["n_train"], row["n_test"]) == (9, 3)
+    assert json.loads(row["y_true"]) == [0, 1, 2]

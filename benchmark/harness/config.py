@@ -244,6 +244,9 @@ def parse_config(table: Mapping[str, Any], path: Path, text: str = "") -> Benchm
         if options.kind == "digits":
             raise InputError(f'{where}: [robustness] re-tests rooms at other test conditions; it does not apply to '
                              'kind = "digits": remove it')
+        if options.validation:
+            raise InputError(f"{where}: [robustness] re-tests on test sets; with [dataset] validation the test "
+                             "split is held-out training runs: remove [robustness] or validation")
     execution = _execution(table.get("execution", {}), f"{where}: [execution]")
     return BenchmarkConfig(
         path=path, text=text, dataset=spec.replace(seed=0), seeds=seeds, methods=methods,

@@ -26,7 +26,7 @@ from gslbench.datasets.simulator.spec import DatasetSpec
 
 KINDS = ("rooms", "digits")
 #: the keys of this module (the rest of ``[dataset]`` goes to DatasetSpec.from_mapping)
-OPTION_KEYS = ("kind", "unknown_rooms", "digits_binary", "digits_test_fraction")
+OPTION_KEYS = ("kind", "unknown_rooms", "digits_binary", "digits_test_fraction", "validation")
 DIGITS_KEYS = ("digits_binary", "digits_test_fraction")
 #: ``[dataset]`` keys that still mean something with kind = "digits"
 DIGITS_ALLOWED = ("kind", "seed", "seeds", *DIGITS_KEYS)
@@ -48,12 +48,17 @@ class DatasetOptions:
     digits_test_fraction : float
         Digits only: fraction of the 1797 images in the test split (stratified by digit, the
         split seeded by the dataset seed).
+    validation : int
+        Rooms only, for tuning studies: hold out the last ``validation`` training runs of every
+        room as the test split (a validation split; the dataset's test sets are not generated,
+        ``test_per_room`` must be 0). 0 (off) by default.
     """
 
     kind: str = "rooms"
     unknown_rooms: tuple[str, ...] = ()
     digits_binary: bool = True
     digits_test_fraction: float = 0.5
+    validation: int = 0
 
     @property
     def is_default(self) -> bool:
@@ -120,7 +125,20 @@ def parse_options(table: Mapping[str, Any], spec: DatasetSpec, where: str) -> Da
     for key in DIGITS_KEYS:
         if key in table:
             raise InputError(f'{where}.{key}: applies only to kind = "digits"; remove it or set kind = "digits"')
-    return DatasetOptions(unknown_rooms=_unknown_rooms(table.get("unknown_rooms", []), spec, where))
+    return DatasetOptions(unknown_rooms=_unknown_rooms(table.get("unknown_rooms", []), spec, where),
+                          validation=_validation(table.get("validation", 0), spec, where))
+
+
+def _validation(value: Any, spec: DatasetSpec, where: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise InputError(f"{where}.validation = {value!r}: must be an integer >= 0 (training runs per room held out)")
+    if value and not value < spec.train_per_room:
+        raise InputError(f"{where}.validation = {value}: must be below train_per_room ({spec.train_per_room}), "
+                         "so that every room keeps training runs")
+    if value and spec.test_per_room:
+        raise InputError(f"{where}.validation = {value}: the test split is the held-out training runs; "
+                         "set test_per_room = 0 (no test set is generated)")
+    return value
 
 
 def _binary(table: Mapping[str, Any], where: str) -> bool:

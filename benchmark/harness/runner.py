@@ -37,7 +37,7 @@ from gslbench.methods.base import load_method
 from gslbench.benchmark.harness.config import CORRUPTION_AXES, SPEC_AXES, Robustness
 from gslbench.benchmark.harness.matrix import Cell, canonical_json
 from gslbench.benchmark.harness.schema import RESULT_COLUMNS
-from gslbench.benchmark.harness.splits import UNKNOWN, Split, digits_splits, room_split
+from gslbench.benchmark.harness.splits import UNKNOWN, Split, digits_splits, room_split, validation_splits
 from gslbench.benchmark.harness.presentation_order import restore, shuffled_order, take
 
 
@@ -311,7 +311,10 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
             train = digits_splits(cell.seed, cell.options)[0]
         else:
             data = load_dataset(cell.spec, cache_dir, keep)
-            train = room_split(data, "train", cell.options.unknown_rooms)
+            if cell.options.validation:  # a tuning study: the test split is held-out training runs
+                train, held_out = validation_splits(data, cell.options.validation, cell.options.unknown_rooms)
+            else:
+                train = room_split(data, "train", cell.options.unknown_rooms)
         phase.name = "init"
         estimator = cls(**cell.estimator_params(cls))
         phase.name = "prepare(train)"
@@ -329,7 +332,7 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
             key = cond.spec.key()
             if key not in tested:
                 phase.name = f"load dataset ({cond.name})"
-                test = _test_split(cell, cond, cache_dir, keep, data)
+                test = held_out if cell.options.validation else _test_split(cell, cond, cache_dir, keep, data)
                 tested[key] = _test(estimator, test, cond, phase, scores=bool(cell.options.unknown_rooms),
                                     dataset_key=cell.options.dataset_key(cond.spec))
             row = _base_row(cell, cond)

@@ -84,3 +84,23 @@ def digits_splits(seed: int, options: DatasetOptions) -> tuple[Split, Split]:
     x_train, y_train, x_test, y_test = digit_split(seed, options.digits_binary, options.digits_test_fraction)
     return (Split(labels=y_train, classes=DIGIT_NAMES, images=x_train),
             Split(labels=y_test, classes=DIGIT_NAMES, images=x_test))
+
+
+def validation_splits(data: Dataset, k: int, unknown_rooms: Sequence[str] = ()) -> tuple[Split, Split]:
+    """(train, validation): each room's training sets without, and then only, its last ``k``.
+
+    For tuning studies (``[dataset] validation = k``): the held-out training runs take the place
+    of the test sets, so a default is chosen without looking at any test set.
+    """
+    train = room_split(data, "train", unknown_rooms)
+    position = np.zeros(len(train), dtype=np.int64)
+    for label in np.unique(train.labels):
+        where = np.flatnonzero(train.labels == label)
+        position[where] = np.arange(len(where)) - len(where)  # -k .. -1: the room's last k runs
+    held = position >= -k
+
+    def part(mask: np.ndarray) -> Split:
+        runs = [r for r, m in zip(train.runs, mask) if m]
+        return Split(labels=train.labels[mask], classes=train.classes, runs=runs)
+
+    return part(~held), part(held)
