@@ -269,9 +269,17 @@ def test_unknown_room_config_reduced(tmp_path):
             threshold = np.sort(k)[::-1][math.ceil(0.95 * len(k)) - 1]
             rejected.append(100 * np.mean(u < threshold))
         assert t["auroc"] == pytest.approx(np.mean(aurocs)) and t["rejected"] == pytest.approx(np.mean(rejected))
+        # the operating point chosen on training data (cross-validation), applied to the test sets
+        false_pos = []
+        for r in mine:
+            s, y = np.array(json.loads(r["scores"])), np.array(json.loads(r["y_true"]))
+            assert r["score_threshold"] != "" and np.isfinite(float(r["score_threshold"]))
+            false_pos.append(100 * np.mean(s[y == UNKNOWN] >= float(r["score_threshold"])))
+        assert t["train_false_positive"] == pytest.approx(np.mean(false_pos))
     section = report.split("## Open study: unknown room")[1].split("\n## ")[0]
     assert "trained without **storage**" in section and "figures/unknown_room.png" in section
     assert all(f"| {m} " in section for m in ("rfnn", "kohonen", "mlp", "cnn", "driftmatch"))
+    assert "Unknown accepted % (false positives), threshold from training" in section
     assert (out / "figures" / "unknown_room.png").stat().st_size > 0
 
 

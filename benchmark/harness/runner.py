@@ -36,6 +36,7 @@ from gslbench.methods.base import load_method
 
 from gslbench.benchmark.harness.config import CORRUPTION_AXES, SPEC_AXES, Robustness
 from gslbench.benchmark.harness.matrix import Cell, canonical_json
+from gslbench.benchmark.harness.operating_point import training_threshold
 from gslbench.benchmark.harness.schema import RESULT_COLUMNS
 from gslbench.benchmark.harness.splits import UNKNOWN, Split, digits_splits, room_split, validation_splits
 from gslbench.benchmark.harness.presentation_order import restore, shuffled_order, take
@@ -326,6 +327,11 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
         del X
         phase.name = "synapses"
         synapses = estimator.synapses()
+        threshold = None
+        if cell.options.unknown_rooms:  # the rejection threshold, from the training sets only
+            phase.name = "operating point (cross-validation over the training sets)"
+            threshold = training_threshold(lambda: cls(**cell.estimator_params(cls)), train,
+                                           lambda est, Xs, n: top_scores(est, Xs, n)[1])
         rows = []
         tested: dict[str, dict[str, Any]] = {}  # dataset key -> its test results (a spec is tested once)
         for cond in conds:
@@ -338,7 +344,7 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
             row = _base_row(cell, cond)
             row.update(
                 tested[key], n_train=len(train), prepare_train_ms_per_set=_ms_per_set(prepare_train, len(train)),
-                train_s=train_s, status="ok",
+                train_s=train_s, status="ok", score_threshold=threshold,
                 connections=None if synapses is None else int(synapses.connections),
                 free_parameters=None if synapses is None else int(synapses.free_parameters),
             )

@@ -7,8 +7,11 @@ against the rejection of the withheld rooms' sets (``y_true`` = -1). Each seed i
 trained model with its own score scale, so the sweep is per seed, indexed by known acceptance,
 and averaged over seeds at equal acceptance.
 
-The threshold of an operating point is read off the test sets' own scores: the curve describes
-the trade-off; a deployed robot would set its threshold on held-out sets of its known rooms.
+The curve's points read their thresholds off the test sets' own scores: the curve describes the
+trade-off. The operating point a robot would use is the threshold chosen on its training data
+(``score_threshold``: cross-validation over the training sets,
+:mod:`gslbench.benchmark.harness.operating_point`); the report gives what that threshold does on
+the test sets: the known sets it accepts and the unknown sets it lets through (false positives).
 """
 
 from __future__ import annotations
@@ -21,12 +24,13 @@ import numpy as np
 import pandas as pd
 from sklearn.metrics import roc_auc_score
 
+from gslbench.benchmark.harness.operating_point import ACCEPTANCE
 from gslbench.benchmark.report.data import ReportData, mean_ci
 
 #: known-acceptance levels of the curves (fractions)
 GRID = np.linspace(0.0, 1.0, 101)
 #: the operating point the table reports: this fraction of known rooms' test sets accepted
-OPERATING_ACCEPTANCE = 0.95
+OPERATING_ACCEPTANCE = ACCEPTANCE
 
 
 def open_set_rows(data: ReportData) -> pd.DataFrame:
@@ -64,6 +68,24 @@ def at_acceptance(scores: np.ndarray, y_true: np.ndarray, y_pred: np.ndarray, le
             "accuracy": float(correct.mean()) if len(correct) else math.nan}
 
 
+def at_threshold(scores: np.ndarray, y_true: np.ndarray, threshold: float) -> dict[str, float]:
+    """Known test sets accepted and unknown test sets accepted (false positives) at a given threshold."""
+    known = y_true >= 0
+    return {"accepted": float(np.mean(scores[known] >= threshold)) if known.any() else math.nan,
+            "false_positive": float(np.mean(scores[~known] >= threshold)) if (~known).any() else math.nan}
+
+
+def _training_points(rows: pd.DataFrame) -> list[dict[str, float]]:
+    """:func:`at_threshold` of each row whose threshold was chosen on training data."""
+    points = []
+    for _, r in rows.iterrows():
+        arrays = seed_arrays(r)
+        threshold = r.get("score_threshold")
+        if arrays is not None and threshold is not None and pd.notna(threshold):
+            points.append(at_threshold(arrays[0], arrays[1], float(threshold)))
+    return points
+
+
 def curves(data: ReportData, variants: pd.DataFrame) -> pd.DataFrame:
     """Unknown rejection and accepted-known accuracy vs known acceptance, mean over seeds.
 
@@ -97,8 +119,10 @@ def summary(data: ReportData, variants: pd.DataFrame) -> pd.DataFrame:
     none), ``auroc, auroc_ci`` (probability that a known set scores above an unknown one),
     ``accepted, rejected, accuracy`` and their ``_ci`` (percent, at
     :data:`OPERATING_ACCEPTANCE`), ``closed_pct, closed_ci`` (accuracy on known rooms without
-    a threshold), ``taken_for`` (the rooms the unknown sets are predicted as, most frequent
-    first, with their share).
+    a threshold), ``train_accepted, train_false_positive`` and their ``_ci`` (percent of known
+    test sets accepted and of unknown test sets accepted, at the threshold chosen on training
+    data; NaN for rows without one), ``taken_for`` (the rooms the unknown sets are predicted as,
+    most frequent first, with their share).
     """
     rows = open_set_rows(data)
     out = []
@@ -116,6 +140,9 @@ def summary(data: ReportData, variants: pd.DataFrame) -> pd.DataFrame:
         for key in ("accepted", "rejected", "accuracy"):
             entry[key], entry[f"{key}_ci"] = mean_ci([100.0 * p[key] for p in points])
         entry["closed_pct"], entry["closed_ci"] = mean_ci(100.0 * mine["accuracy"].astype(float))
+        trained = _training_points(mine)
+        for key in ("accepted", "false_positive"):
+            entry[f"train_{key}"], entry[f"train_{key}_ci"] = mean_ci([100.0 * p[key] for p in trained])
         out.append(entry)
     return pd.DataFrame(out)
 

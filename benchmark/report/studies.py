@@ -138,13 +138,24 @@ def unknown_room(ctx: ReportContext) -> str | None:
         "AUROC": [tables.num(a) + ("" if math.isnan(c) else f" ± {c:.3f}") for a, c in zip(table["auroc"], table["auroc_ci"])],
         f"Known accepted % (target {_percent(open_set.OPERATING_ACCEPTANCE)})": [pct(m, c) for m, c in zip(table["accepted"], table["accepted_ci"])],
         "Unknown rejected %": [pct(m, c) for m, c in zip(table["rejected"], table["rejected_ci"])],
+        "Known accepted %, threshold from training": [_pct_or_na(m, c) for m, c in zip(table["train_accepted"], table["train_accepted_ci"])],
+        "Unknown accepted % (false positives), threshold from training": [
+            _pct_or_na(m, c) for m, c in zip(table["train_false_positive"], table["train_false_positive_ci"])],
         "Accuracy of accepted known %": [pct(m, c) for m, c in zip(table["accuracy"], table["accuracy_ci"])],
         "Known accuracy, no threshold %": [pct(m, c) for m, c in zip(table["closed_pct"], table["closed_ci"])],
         "Unknown taken for (no threshold)": table["taken_for"],
     })
     lines += ["", "Mean ± 95 % CI over seeds. AUROC: the probability that a known room's test set scores above the "
-              "unknown room's (1 = perfect separation, 0.5 = none).", "", tables.markdown(shown)]
+              "unknown room's (1 = perfect separation, 0.5 = none). The operating point's own threshold is read off "
+              "the test scores (it describes the trade-off); *threshold from training* is the one a robot could "
+              "use: chosen by 4-fold cross-validation over the training sets to accept "
+              f"{_percent(open_set.OPERATING_ACCEPTANCE)} of them, then applied to the test sets.", "",
+              tables.markdown(shown)]
     return "\n".join(lines)
+
+
+def _pct_or_na(mean: float, ci: float) -> str:
+    return "n/a" if math.isnan(mean) else pct(mean, ci)
 
 
 def _rfnn_features(ctx: ReportContext) -> pd.DataFrame:

@@ -119,6 +119,10 @@ class DriftMatchClassifier(Method):
     classes_ : ndarray of shape (n_rooms,)
     maps_ : _Maps
         Every room's fine fields and the coarse bank.
+    radius_ : float
+        Half-side of the square binned around a run's centroid in the global search, metres:
+        the farthest a training point lies from its run's centroid, rounded up to a coarse cell
+        (chosen on the training runs; it was a fixed 11 m set from the built-in rooms' sizes).
     """
 
     def __init__(
@@ -197,6 +201,7 @@ class DriftMatchClassifier(Method):
         if len(legs) != len(y) or len(legs) == 0:
             raise InputError(f"fit: {len(legs)} training sets and {len(y)} labels; give one label per set, at least one set")
         self.classes_ = np.unique(y)
+        self.radius_ = _search_radius(legs, self.coarse_cell_m)
         fine, coarse = [], []
         for label in self.classes_:
             points = self._register([leg for leg, lab in zip(legs, y) if lab == label])
@@ -215,9 +220,7 @@ class DriftMatchClassifier(Method):
 
     # ------------------------------------------------------------------ internals
     def _radius(self) -> float:
-        # a run's points lie within the sonar range (10.7 m) of its trajectory; 11 m around the
-        # centroid keeps all but far outliers of the built-in rooms (at most 16 m x 12.7 m, §4)
-        return 11.0
+        return self.radius_
 
     def _field(self, points: np.ndarray, coarse: bool) -> Field:
         cell, bw = (self.coarse_cell_m, self.coarse_bandwidth_m) if coarse else (self.cell_m, self.bandwidth_m)
@@ -317,3 +320,12 @@ def _legs(X: Any) -> list[Legs]:
     raise InputError("X: expected the output of DriftMatchClassifier.prepare (a list of Legs or a DriftFit); call prepare(runs) first")
 
 
+def _search_radius(runs: Sequence[Legs], cell: float) -> float:
+    """Half-side of the square binned around a run's centroid in the global search, metres.
+
+    Chosen from the training runs, not from the rooms' sizes: the farthest any training point
+    lies from its run's centroid (so no rotation pushes a training point out), rounded up to a
+    whole coarse cell. A test run's points beyond it are outliers the maps never saw.
+    """
+    far = max((float(np.hypot(*(r.points - r.points.mean(axis=0)).T).max()) for r in runs if len(r.points)), default=cell)
+    return float(np.ceil(far / cell) * cell)
