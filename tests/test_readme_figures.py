@@ -115,3 +115,33 @@ def test_the_check_catches_a_wrong_figure():
                                                    (0.164, "0.16", "0.16")])
 def test_printed_matches_the_readmes_precision(figure, value, expected):
     assert printed(figure, value) == expected
+
+
+CORRUPTION_SUMMARY = ROOT / "reports" / "corruption_model" / "README.md"
+#: the summary's columns -> the condition of the rows they come from
+CORRUPTION_COLUMNS = {"tested at the training corruption": "robustness:training_corruption=1",
+                      "tested at figure 4d's level": "test"}
+
+
+def corruption_rows() -> list[dict[str, str]]:
+    lines = [line for line in CORRUPTION_SUMMARY.read_text(encoding="utf-8").splitlines() if line.startswith("|")]
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    return [dict(zip(header, (c.strip() for c in line.strip("|").split("|")))) for line in lines[2:]]
+
+
+def test_every_corruption_model_figure_is_in_its_results_csv():
+    problems, seen = [], set()
+    for row in corruption_rows():
+        reading, variant = row["reading"].strip("`"), row["variant"]
+        r = pd.read_csv(ROOT / "reports" / "corruption_model" / reading / "results.csv")
+        r = r[(r["status"] == "ok") & (r["variant"] == variant)]
+        for column, condition in CORRUPTION_COLUMNS.items():
+            (mean_txt, ci_txt), = re.findall(rf"({NUMBER}) ± ({NUMBER})", row[column])
+            mean, ci = mean_ci(100.0 * r.loc[r["condition"] == condition, "accuracy"])
+            if (printed(mean, mean_txt), printed(ci, ci_txt)) != (mean_txt, ci_txt):
+                problems.append(f"reports/corruption_model/README.md, {reading} {variant}, column {column!r}: says "
+                                f"{mean_txt} ± {ci_txt}, reports/corruption_model/{reading}/results.csv gives "
+                                f"{printed(mean, mean_txt)} ± {printed(ci, ci_txt)}")
+        seen.add(reading)
+    assert seen == {"accumulate", "per_leg", "per_run"}
+    assert not problems, "\n".join(problems)
