@@ -49,11 +49,15 @@ class Synapses:
         Distinct trainable values, biases included.
     layers : dict
         Per-layer breakdown, ``{layer name: {"connections": int, "free_parameters": int}}``.
+    pruned_connections : int or None
+        Connections removed by pruning after training (not counted in ``connections``); None
+        for a method that does not prune.
     """
 
     connections: int
     free_parameters: int
     layers: dict[str, dict[str, int]] = field(default_factory=dict)
+    pruned_connections: int | None = None
 
 
 class Method(ClassifierMixin, BaseEstimator):

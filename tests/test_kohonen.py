@@ -54,6 +54,10 @@ def test_pruning_removes_exactly_the_nodes_winning_too_few_points(min_wins):
     assert [len(n) for n in unpruned.nodes_] == [36, 36]
     assert km.synapses().connections == 2 * sum(len(n) for n in km.nodes_)
     assert unpruned.synapses().connections == unpruned.synapses().free_parameters == 2 * 2 * 36
+    # paired: the same maps with and without pruning, so the pruned count is exactly the difference
+    np.testing.assert_array_equal(unpruned.weights_, km.weights_)
+    assert km.synapses().pruned_connections == unpruned.synapses().connections - km.synapses().connections > 0
+    assert unpruned.synapses().pruned_connections == 0
 
 
 # ---------------------------------------------------------------------- prepare / predict contract

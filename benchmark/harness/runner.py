@@ -347,6 +347,7 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
                 train_s=train_s, status="ok", score_threshold=threshold,
                 connections=None if synapses is None else int(synapses.connections),
                 free_parameters=None if synapses is None else int(synapses.free_parameters),
+                pruned_connections=None if synapses is None else getattr(synapses, "pruned_connections", None),
             )
             rows.append(row)
         return cell.key, rows

@@ -38,6 +38,7 @@ RESULT_COLUMNS: dict[str, str] = {
     "unknown_rooms": "TEXT",              # JSON list of rooms withheld from training (their y_true: -1), or NULL
     "score_source": "TEXT",               # unknown rooms only: "decision_function" | "predict_proba" | NULL (none)
     "scores": "TEXT",                     # unknown rooms only: JSON list, each test set's top class score
+    "pruned_connections": "INTEGER",      # connections removed by pruning after training; NULL: the method does not prune
     "score_threshold": "REAL",            # unknown rooms only: the top-score threshold chosen on training data
                                           # (4-fold over the training sets, accepting 95 % of them); NULL otherwise
 }

@@ -180,7 +180,8 @@ def summary(data: ReportData) -> pd.DataFrame:
     Columns: ``method, params, variant, seeds`` (successful), ``not_ok`` (failed or skipped seeds),
     ``accuracy_pct, accuracy_ci, misclass_pct,
     connections_min, connections_max, free_min, free_max, prepare_ms, prepare_train_ms, train_s,
-    predict_ms``. Accuracies are in percent; times are means over seeds; the prediction time per
+    predict_ms, pruned_min, pruned_max`` (connections removed by pruning; NaN when the method
+    does not prune or the results predate the column). Accuracies are in percent; times are means over seeds; the prediction time per
     set is ``1000 * predict_s / n_test``.
     """
     r = data.results
@@ -196,11 +197,13 @@ def summary(data: ReportData) -> pd.DataFrame:
             "free_min": g["free_parameters"].min(), "free_max": g["free_parameters"].max(),
             "prepare_ms": g["prepare_ms_per_set"].mean(), "prepare_train_ms": g["prepare_train_ms_per_set"].mean(),
             "train_s": g["train_s"].mean(), "predict_ms": (1000.0 * g["predict_s"] / g["n_test"]).mean(),
+            "pruned_min": g["pruned_connections"].min() if "pruned_connections" in g else math.nan,
+            "pruned_max": g["pruned_connections"].max() if "pruned_connections" in g else math.nan,
         })
     frame = pd.DataFrame(rows, columns=[
         "method", "params", "variant", "seeds", "not_ok", "accuracy_pct", "accuracy_ci", "misclass_pct",
         "connections_min", "connections_max", "free_min", "free_max", "prepare_ms", "prepare_train_ms",
-        "train_s", "predict_ms",
+        "train_s", "predict_ms", "pruned_min", "pruned_max",
     ])
     order = {m: i for i, m in enumerate(data.method_order())}
     keys = [(order.get(m, len(order)), m, params_sort_key(p)) for m, p in zip(frame["method"], frame["params"])]

@@ -70,6 +70,9 @@ def summary_markdown(table: pd.DataFrame) -> str:
         "Training s": table["train_s"].map(num),
         "Prediction ms/set": table["predict_ms"].map(num),
     })
+    if table["pruned_max"].notna().any():  # a method that prunes ran: say how much each variant pruned
+        out["Connections pruned"] = [count(a, b) if pd.notna(b) else "—"
+                                     for a, b in zip(table["pruned_min"], table["pruned_max"])]
     return markdown(out)
 
 

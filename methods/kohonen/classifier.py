@@ -312,7 +312,8 @@ class KohonenClassifier(CloudMethod):
         layers = {f"map {label}": {"connections": 2 * len(n), "free_parameters": 2 * len(n)}
                   for label, n in zip(self.classes_, self.nodes_)}
         total = sum(layer["connections"] for layer in layers.values())
-        return Synapses(connections=total, free_parameters=total, layers=layers)
+        pruned = 2 * int(self.weights_.shape[0] * self.weights_.shape[1]) - total  # two weights per pruned node
+        return Synapses(connections=total, free_parameters=total, layers=layers, pruned_connections=pruned)
 
 
 def _nearest(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
