@@ -232,3 +232,4 @@ def test_validation_holds_out_each_rooms_last_training_runs(fake_data, monkeypat
     (row,) = run_cell(cell, conditions(spec, None), None)[1]
     assert row["status"] == "ok" and (row["n_train"], row["n_test"]) == (9, 3)
     assert json.loads(row["y_true"]) == [0, 1, 2]
+    assert (row["test_sonar"], row["test_rotation_deg"]) == (spec.train_corruption.sonar, spec.train_corruption.rotation_deg)

@@ -179,6 +179,8 @@ def _base_row(cell: Cell, cond: Condition) -> dict[str, Any]:
     )
     if options.kind == "rooms":  # the digits have no corruption, heading or furniture
         train, test = cell.spec.train_corruption, test_spec.test_corruption
+        if options.validation:  # the test split is held-out training runs: the training corruption
+            test = train
         row.update(
             train_sonar=train.sonar, train_rotation_deg=train.rotation_deg, train_translation=train.translation,
             test_sonar=test.sonar, test_rotation_deg=test.rotation_deg, test_translation=test.translation,
