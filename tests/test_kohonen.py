@@ -37,10 +37,10 @@ def small(small_dataset):
 
 
 # ---------------------------------------------------------------------- dormant node pruning (§5.1)
-@pytest.mark.parametrize("min_wins", [1, 10])
-def test_pruning_removes_exactly_the_nodes_winning_too_few_points(min_wins):
+@pytest.mark.parametrize("share", [0.3, 1.0])
+def test_pruning_removes_exactly_the_nodes_winning_too_few_points(share):
     clouds, y = blob_rooms()
-    km = KohonenClassifier(map_shape=(6, 6), iterations=2000, fine_shift=False, min_wins=min_wins).fit(clouds, y)
+    km = KohonenClassifier(map_shape=(6, 6), iterations=2000, fine_shift=False, min_win_share=share).fit(clouds, y)
     for room in range(2):
         points = np.concatenate([c for c, lab in zip(clouds, y) if lab == room])
         w = km.weights_[room]
@@ -48,7 +48,7 @@ def test_pruning_removes_exactly_the_nodes_winning_too_few_points(min_wins):
         winner = np.sqrt(((points[:, None, :] - w[None]) ** 2).sum(-1)).argmin(axis=1)
         wins = np.bincount(winner, minlength=len(w))
         assert np.array_equal(km.wins_[room], wins)
-        assert np.array_equal(km.nodes_[room], w[wins >= min_wins])
+        assert np.array_equal(km.nodes_[room], w[wins >= share * len(points) / len(w)])  # share of the mean
         assert 0 < len(km.nodes_[room]) < len(w)  # something was pruned, something is left
     unpruned = clone(km).set_params(prune_dormant=False).fit(clouds, y)
     assert [len(n) for n in unpruned.nodes_] == [36, 36]
@@ -141,7 +141,7 @@ def test_registered_as_kohonen():
     ({"shift_step_m": 0.0}, "shift_step_m"),
     ({"shift_range_m": 5.0, "shift_step_m": 0.01}, "shift_range_m"),
     ({"shift_rotations_deg": (200,)}, "shift_rotations_deg"),
-    ({"min_wins": 0}, "min_wins"),
+    ({"min_win_share": -0.5}, "min_win_share"),
     ({"fine_shift": "yes"}, "fine_shift"),
 ])
 def test_bad_params_are_refused_with_the_field_named(params, field):
@@ -160,6 +160,6 @@ def test_bad_inputs_are_refused():
         KohonenClassifier().fit([clouds[0], np.zeros((3, 3))], y)
     with pytest.raises(InputError, match="not fitted"):
         KohonenClassifier().predict(clouds)
-    with pytest.raises(InputError, match="min_wins = 100000: would prune every node"):
-        KohonenClassifier(map_shape=(3, 3), iterations=50, min_wins=100_000).fit(clouds, y)
+    with pytest.raises(InputError, match="min_win_share = 100.0: would prune every node"):
+        KohonenClassifier(map_shape=(3, 3), iterations=50, min_win_share=100.0).fit(clouds, y)
     assert KohonenClassifier.invalid_reason({}) is None

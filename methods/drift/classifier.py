@@ -17,8 +17,8 @@ learned from the training runs, searching the run's rotation as well as its tran
 - **per-leg chain** (``leg_correction=True``, off by default): after the rigid placement, the
   heading of every turn is corrected in order, each correction rotating the rest of the run
   about that turn's pivot (:mod:`gslbench.methods.drift.legs`). It undoes drift, but it also lets a
-  wrong room's map bend a run into shape; measured at the paper's corruption it costs
-  accuracy (``benchmark/drift_study.py``), so it is an option.
+  wrong room's map bend a run into shape; on the tuning seeds' validation runs it gains
+  nothing over the rigid placement (``reports/tuning/drift``), so it is an option.
 
 It uses only what the robot knows (mapped points and dead-reckoned poses, in order) and the
 assumption that it turns in place and then drives straight (§2.2.2). Options switch each idea
@@ -105,7 +105,11 @@ class DriftMatchClassifier(Method):
         Standard deviation of the Gaussian prior on a turn's heading error (its penalty is
         ``delta**2 / (2 sigma**2)`` nats against the points' log-likelihood).
     window_legs : int
-        Legs whose points decide each turn's correction.
+        Legs whose points decide each turn's correction (with ``leg_correction``). 8 and
+        ``leg_correction=False`` were chosen on the tuning seeds 90-92 by validation accuracy
+        (``benchmark/configs/tuning_drift.toml``, ``reports/tuning/drift``): rigid placement and
+        the chain with 8 legs both scored 100 %, windows of 4 and 2 legs 98.3 and 97.5 %; the
+        tie goes to the rigid placement, cheaper by 45 % of the recall time.
     max_points : int
         Points per run used for alignment and scoring (every k-th point of each leg).
     map_passes : int
@@ -139,7 +143,7 @@ class DriftMatchClassifier(Method):
         max_turn_error_deg: float = 30.0,
         turn_step_deg: float = 1.0,
         turn_prior_deg: float = 10.0,
-        window_legs: int = 4,
+        window_legs: int = 8,
         max_points: int = 600,
         map_passes: int = 2,
         map_margin_m: float = 1.0,

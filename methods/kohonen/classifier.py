@@ -11,8 +11,9 @@ module reads it from what the paper says of it (§4.3, §5.1):
 - three preprocessing steps: *gross shifting* (§4.3, shared with every method), *fine
   shifting* ("recall several times on sampled and incrementally shifted sonar data until a best
   fit between the Kohonen mesh and sonar data is found", §5.1) and *dormant node pruning*
-  (nodes that win fewer than ``min_wins`` training points after training are removed before
-  recall).
+  (nodes that win too few training points after training are removed before recall: fewer
+  than ``min_win_share`` times a node's mean share of its room's points, so that the threshold
+  means the same whatever the number of training sets).
 
 Fine shifting is the slow step of the paper; :mod:`gslbench.methods.kohonen.fine_shift` does it exactly (the same
 shift and score as a brute-force loop) but fast.
@@ -119,9 +120,13 @@ class KohonenClassifier(CloudMethod):
     shift_rotations_deg : tuple of float
         Rotations about the cloud's centroid tried besides none (degrees); empty: none.
     prune_dormant : bool
-        Remove the nodes that win fewer than ``min_wins`` training points (§5.1).
-    min_wins : int
-        Wins a node needs to survive pruning (1: only nodes that win nothing go).
+        Remove the nodes that win too few training points (§5.1; see ``min_win_share``).
+    min_win_share : float
+        A node survives pruning when it wins at least this share of its map's mean wins per node
+        (the room's training points / nodes); 0 keeps every node. Relative, so that it means the
+        same at any number of training sets. The default was chosen on the tuning seeds 90-92 by
+        validation accuracy (``benchmark/configs/tuning_kohonen.toml``, ``reports/tuning/kohonen``).
+        The former ``min_wins = 1`` (an absolute count) pruned no node on any seed.
     random_state : int, RandomState or None
         Seeds each room's map (initialisation and the order of training points).
 
@@ -132,6 +137,8 @@ class KohonenClassifier(CloudMethod):
         Every trained node, metres, in the gross-shifted frame.
     wins_ : ndarray of shape (n_rooms, rows * cols), int64
         Training points each node wins (is nearest to).
+    min_wins_ : ndarray of shape (n_rooms,)
+        Each room's pruning threshold in training points (``min_win_share`` x mean wins per node).
     nodes_ : list of ndarray of shape (n_nodes_r, 2)
         The nodes used at recall (all of them, or those surviving pruning).
     table_ : gslbench.methods.kohonen.fine_shift.DistanceTable or None
@@ -140,7 +147,7 @@ class KohonenClassifier(CloudMethod):
 
     #: switches that leave the maps' training draws alone (recall-time search, pruning after
     #: training): variants differing only in them share a random_state, so they are paired
-    paired_params = ("fine_shift", "shift_range_m", "shift_step_m", "shift_rotations_deg", "prune_dormant", "min_wins")
+    paired_params = ("fine_shift", "shift_range_m", "shift_step_m", "shift_rotations_deg", "prune_dormant", "min_win_share")
 
     def __init__(
         self,
@@ -154,7 +161,7 @@ class KohonenClassifier(CloudMethod):
         shift_step_m: float = 0.05,
         shift_rotations_deg: tuple[float, ...] = (),
         prune_dormant: bool = True,
-        min_wins: int = 1,
+        min_win_share: float = 1.0,
         random_state: int | np.random.RandomState | None = 0,
     ) -> None:
         self.map_shape = map_shape
@@ -167,7 +174,7 @@ class KohonenClassifier(CloudMethod):
         self.shift_step_m = shift_step_m
         self.shift_rotations_deg = shift_rotations_deg
         self.prune_dormant = prune_dormant
-        self.min_wins = min_wins
+        self.min_win_share = min_win_share
         self.random_state = random_state
 
     # ------------------------------------------------------------------ validation
@@ -186,10 +193,10 @@ class KohonenClassifier(CloudMethod):
                 raise InputError(f"{name} = {value!r}: must be a number > 0")
         if not is_number(self.shift_range_m) or not 0 <= self.shift_range_m < math.inf:
             raise InputError(f"shift_range_m = {self.shift_range_m!r}: must be a number >= 0")
-        for name, minimum in (("iterations", 1), ("min_wins", 1)):
-            value = getattr(self, name)
-            if not is_int(value) or value < minimum:
-                raise InputError(f"{name} = {value!r}: must be an integer >= {minimum}")
+        if not is_int(self.iterations) or self.iterations < 1:
+            raise InputError(f"iterations = {self.iterations!r}: must be an integer >= 1")
+        if not is_number(self.min_win_share) or not 0 <= self.min_win_share < math.inf:
+            raise InputError(f"min_win_share = {self.min_win_share!r}: must be a number >= 0 (share of a node's mean wins)")
         if self.init not in INITS:
             raise InputError(f"init = {self.init!r}: choose one of {', '.join(INITS)}")
         for name in ("fine_shift", "prune_dormant"):
@@ -240,11 +247,14 @@ class KohonenClassifier(CloudMethod):
             wins.append(np.bincount(_nearest(points, w), minlength=len(w)))
         self.weights_ = np.stack(weights)
         self.wins_ = np.stack(wins)
-        keep = self.wins_ >= self.min_wins if self.prune_dormant else np.ones_like(self.wins_, dtype=bool)
-        for label, k, w in zip(self.classes_, keep, self.wins_):
+        mean_wins = self.wins_.sum(axis=1, keepdims=True) / self.wins_.shape[1]
+        self.min_wins_ = self.min_win_share * mean_wins[:, 0]
+        keep = self.wins_ >= self.min_wins_[:, None] if self.prune_dormant else np.ones_like(self.wins_, dtype=bool)
+        for label, k, w, m in zip(self.classes_, keep, self.wins_, self.min_wins_):
             if not k.any():
-                raise InputError(f"min_wins = {self.min_wins}: would prune every node of room {label!r} "
-                                 f"(its busiest node wins {w.max()} training points); lower min_wins")
+                raise InputError(f"min_win_share = {self.min_win_share}: would prune every node of room {label!r} "
+                                 f"(its busiest node wins {w.max()} training points, the threshold is {m:.1f}); "
+                                 "lower min_win_share")
         self.nodes_ = [w[k] for w, k in zip(self.weights_, keep)]
         self.shifts_, self.rotations_ = shifts, rotations
         self.table_ = None

@@ -107,13 +107,15 @@ class RFNNClassifier(ImageMethod):
     * The error is averaged over training sets (not summed), so that the paper's initial rate
       0.003 does not depend on how many sets there are; summed over 160 sets, the 4-feature
       net saturates every output.
-    * ``kappa=0.01, phi=0.5, theta=0.7``: chosen on the training error only (default
-      dataset, seed 0, 1 and 4 features, epochs to a mean squared error of 0.002): with
-      kappa = 0.01 every phi in {0.1, 0.5, 0.9} and theta in {0.5, 0.7, 0.9} converges in
-      about 200-300 epochs; kappa = 0.03-0.1 is faster but fails for some (phi, theta);
-      kappa >= 0.3 saturates the 4-feature net for every pair; kappa <= 0.003 crawls.
-    * ``max_epochs=300``: test accuracy stops improving after about 200-300 epochs, and 300
-      epochs on the paper's 160 sets take 1-2 s on one core.
+    * ``phi=0.5, theta=0.7``: chosen on the training error only (seed 0, 1 and 4 features,
+      epochs to a mean squared error of 0.002): every phi in {0.1, 0.5, 0.9} and theta in
+      {0.5, 0.7, 0.9} converged at kappa = 0.01; kappa >= 0.3 saturated the 4-feature net.
+    * ``kappa=0.03, max_epochs=100``: chosen on the tuning seeds 90-92 by validation accuracy
+      (each room's last 4 of 16 training runs held out; ``benchmark/configs/tuning_rfnn.toml``,
+      ``reports/tuning/rfnn``): kappa 0.003 / 0.01 / 0.03 x 100-500 epochs, 1 and 3 features;
+      the highest mean over both feature counts, ties to fewer epochs. Every setting but
+      kappa 0.003 at 100 epochs lies within 2 points (two validation sets), so the choice is
+      within noise; it replaces kappa 0.01 / 300 epochs, chosen on a reported seed.
 
     Training runs torch on one thread (restoring the caller's setting afterwards): the tensors
     are small, and a second thread on cores shared with other workers made epochs 5-10 times
@@ -131,12 +133,12 @@ class RFNNClassifier(ImageMethod):
         loss: str = "squared",
         optimizer: str = "delta_bar_delta",
         learning_rate: float = 0.003,
-        kappa: float = 0.01,
+        kappa: float = 0.03,
         phi: float = 0.5,
         theta: float = 0.7,
         targets: tuple[float, float] = (0.1, 0.9),
         init_scale: float = 1.0,
-        max_epochs: int = 300,
+        max_epochs: int = 100,
         target_error: float | None = None,
         target_accuracy: float | None = None,
         patience: int | None = None,
