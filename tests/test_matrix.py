@@ -62,7 +62,7 @@ def test_lists_expand_by_cartesian_product(tmp_path):
         'nearest-centroid metric="manhattan" shrink=0.0', 'nearest-centroid metric="manhattan" shrink=0.5',
     }
     assert [c.seed for c in cells] == [0] * 5 + [1] * 5
-    assert all(c.spec.seed == c.seed for c in cells)
+    assert all(c.source.spec.seed == c.seed for c in cells)
     assert len({c.key for c in cells}) == len(cells)
     assert all(len(c.key) == 16 and int(c.key, 16) >= 0 for c in cells)
 
@@ -102,11 +102,12 @@ def test_random_state_is_paired_across_a_methods_variants():
             self.prune = prune
 
     from gslbench.benchmark.harness.matrix import Cell, cell_key
+    from gslbench.datasets.simulator.source import RoomsSource
     from gslbench.datasets.simulator.spec import DatasetSpec
 
     def cell(seed=0, **params):
-        spec = DatasetSpec(seed=seed)
-        return Cell(spec=spec, method="x", params=params, variant="x", key=cell_key(spec, "x", params))
+        source = RoomsSource(spec=DatasetSpec(seed=seed))
+        return Cell(source=source, method="x", params=params, variant="x", key=cell_key(source, "x", params))
 
     plain = cell(depth=2)
     assert plain.estimator_params(Seeded) == {"depth": 2, "random_state": derived_seed(plain.key)}
@@ -116,7 +117,7 @@ def test_random_state_is_paired_across_a_methods_variants():
     assert cell(depth=3).estimator_params(Seeded)["random_state"] != derived_seed(plain.key)
     assert cell(seed=1, depth=2).estimator_params(Seeded)["random_state"] != derived_seed(plain.key)
     assert derived_seed("00ff00ff00ff00ff") != derived_seed("00ff00ff00ff00fe")
-    fixed = Cell(spec=DatasetSpec(), method="x", params={"random_state": 7}, variant="x", key="00ff00ff00ff00ff")
+    fixed = Cell(source=RoomsSource(), method="x", params={"random_state": 7}, variant="x", key="00ff00ff00ff00ff")
     assert fixed.estimator_params(Seeded) == {"random_state": 7}
     from gslbench_plugin_example import NearestCentroid  # takes no random_state: none is added
 

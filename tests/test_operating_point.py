@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from gslbench.benchmark.harness.operating_point import acceptance_threshold, fold_of, training_threshold
-from gslbench.benchmark.harness.splits import Split
+from gslbench.datasets.source import Split
 
 
 def test_folds_cycle_within_each_room():

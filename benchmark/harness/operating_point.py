@@ -16,7 +16,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from gslbench.benchmark.harness.splits import Split
+from gslbench.datasets.source import Split
 
 #: folds of the training runs (4: each fold model sees 12 of 16 runs per room)
 FOLDS = 4

@@ -13,7 +13,7 @@ import dataclasses
 
 import numpy as np
 
-from gslbench.benchmark.harness.splits import Split
+from gslbench.datasets.source import Split
 
 
 def shuffled_order(dataset_key: str, n_sets: int) -> np.ndarray:
