@@ -124,8 +124,11 @@ class KohonenClassifier(CloudMethod):
     min_win_share : float
         A node survives pruning when it wins at least this share of its map's mean wins per node
         (the room's training points / nodes); 0 keeps every node. Relative, so that it means the
-        same at any number of training sets. The default was chosen on the tuning seeds 90-92 by
-        validation accuracy (``benchmark/configs/tuning_kohonen.toml``, ``reports/tuning/kohonen``).
+        same at any number of training sets. 0.75 was chosen on the tuning seeds 90-92 by
+        validation accuracy (``benchmark/configs/tuning_kohonen.toml``, ``reports/tuning/kohonen``):
+        the largest share in 0.01-1.0 whose validation accuracy (95.83 %) is not below the
+        unpruned map's (94.17 %); it prunes about 27 % of the nodes (1.0 prunes half and scores
+        88.33 %). The differences up to 0.75 are one or two validation sets: within noise.
         The former ``min_wins = 1`` (an absolute count) pruned no node on any seed.
     random_state : int, RandomState or None
         Seeds each room's map (initialisation and the order of training points).
@@ -161,7 +164,7 @@ class KohonenClassifier(CloudMethod):
         shift_step_m: float = 0.05,
         shift_rotations_deg: tuple[float, ...] = (),
         prune_dormant: bool = True,
-        min_win_share: float = 1.0,
+        min_win_share: float = 0.75,
         random_state: int | np.random.RandomState | None = 0,
     ) -> None:
         self.map_shape = map_shape
