@@ -22,7 +22,7 @@ learned from the training runs, searching the run's rotation as well as its tran
 
 It uses only what the robot knows (mapped points and dead-reckoned poses, in order) and the
 assumption that it turns in place and then drives straight (§2.2.2). Options switch each idea
-on or off for the study (``benchmark/drift_study.py``): ``rotation_range_deg=0`` is
+on or off for the study (``benchmark/configs/drift_ideas.toml``): ``rotation_range_deg=0`` is
 translation-only fine shifting, ``map_passes=0`` pools the gross-shifted training runs
 unregistered, ``leg_correction=True`` adds the per-leg chain (in the maps' registration too).
 """
