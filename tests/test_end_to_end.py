@@ -42,7 +42,7 @@ def test_reduced_paper_run(tmp_path):
     assert proc.returncode == 0, proc.stderr
     with (out / "results.csv").open() as f:
         rows = list(csv.DictReader(f))
-    n_conditions = 1 + 4 + 5 + 4 + 1  # test, the robustness sweep of paper.toml, none=0
+    n_conditions = 1 + 4 + 5 + 4 + 1 + 1  # test, the robustness sweep of paper.toml, training corruption, none=0
     assert len(rows) == 10 * n_conditions
     assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows if r["status"] != "ok"]
     test = [r for r in rows if r["condition"] == "test"]
@@ -54,6 +54,8 @@ def test_reduced_paper_run(tmp_path):
         assert 0.0 <= float(r["accuracy"]) <= 1.0
     best = {m: max(float(r["accuracy"]) for r in test if r["method"] == m) for m in ("rfnn", "kohonen", "mlp", "cnn")}
     assert all(acc >= 0.3 for acc in best.values()), best  # ten rooms: chance is 0.1
+    at_training = [r for r in rows if r["condition"] == "robustness:training_corruption=1"]
+    assert len(at_training) == 10 and {(r["test_sonar"], r["test_rotation_deg"]) for r in at_training} == {("0.05", "9.0")}
     clean = [float(r["accuracy"]) for r in rows if r["condition"] == "robustness:none=0"]
     assert sum(clean) / len(clean) >= 0.3
     report = out / "report.md"
