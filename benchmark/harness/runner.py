@@ -3,10 +3,11 @@
 A cell trains one method variant on its data source's training sets and tests it on every test
 condition: ``"test"`` (the source's own test sets) and, with ``[robustness]``, the source's
 test sets at other values of one robustness axis (:data:`gslbench.datasets.axes.AXES`). Each
-phase is timed separately (docs/architecture.md, "Method interface"): ``prepare`` of the
-training sets, ``fit``, then per condition ``prepare`` of the test sets (after ``fit``, so a
-method's preprocessing may use the trained model) and ``predict``. A cell that raises gives one
-``status="failed"`` row instead; nothing is raised.
+phase the Method interface declares is timed separately, whatever the method
+(docs/architecture.md, "Method interface"): ``prepare`` of the training sets, ``fit``, then per
+condition the test sets' preprocessing (``prepare``, then ``prepare_fitted`` where the method
+overrides it: the part that needs the fitted model) and ``predict``. A cell that raises gives
+one ``status="failed"`` row instead; nothing is raised.
 
 The runner never names a source: with withheld classes (:attr:`DataSource.withheld`, e.g.
 unknown rooms) the accuracy is over the test sets of trained classes and every row stores each
@@ -29,7 +30,7 @@ import numpy as np
 
 from gslbench.datasets.axes import CORRUPTION_AXES, NONE_CONDITION, condition_name
 from gslbench.datasets.source import UNKNOWN, DataSource, Split
-from gslbench.methods.base import load_method
+from gslbench.methods.base import Method, load_method
 
 from gslbench.benchmark.harness.config import TRAINING_CONDITION, Robustness
 from gslbench.benchmark.harness.matrix import Cell, canonical_json
@@ -176,7 +177,8 @@ def top_scores(estimator: Any, X: Any, n_sets: int) -> tuple[str | None, np.ndar
 
 
 def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: bool) -> dict[str, Any]:
-    """Prepare (timed) and predict (timed) a split's test sets with a fitted estimator.
+    """Preprocess (``prepare`` + ``prepare_fitted``, timed together) and predict (timed) a
+    split's test sets with a fitted estimator.
 
     The sets are handed over in a seeded random order (:mod:`gslbench.benchmark.harness.presentation_order`),
     never class by class; predictions and scores are recorded in the stored order. ``accuracy``
@@ -187,6 +189,11 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
     order = shuffled_order(cond.source.data_key(), len(y_true))
     phase.name = f"prepare({cond.name})"
     Xt, prepare_s = take(split, order).inputs(estimator)
+    if getattr(type(estimator), "prepare_fitted", Method.prepare_fitted) is not Method.prepare_fitted:  # declared by the method
+        phase.name = f"prepare_fitted({cond.name})"
+        t0 = time.perf_counter()
+        Xt = estimator.prepare_fitted(Xt)
+        prepare_s += time.perf_counter() - t0
     phase.name = f"predict({cond.name})"
     t0 = time.perf_counter()
     y_pred = np.asarray(estimator.predict(Xt))
@@ -207,6 +214,18 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
         top = None if top is None else restore(top, order)
         out.update(score_source=source, scores=None if top is None else json.dumps([float(v) for v in top]))
     return out
+
+
+def _known(cls: type, cell: Cell, phase: _Phase) -> dict[str, Any]:
+    """What a method that declares ``knows`` gets besides the runs, as ``fit`` keyword arguments
+    (not timed: the map is the source's to supply)."""
+    if "floor_plan" not in getattr(cls, "knows", frozenset()):
+        return {}
+    phase.name = "floor plan"
+    plan = cell.source.floor_plan()
+    if plan is None:
+        raise ValueError(f'{cell.method} knows the floor plan, and [dataset] source = "{cell.source.name}" has none')
+    return {"floor_plan": plan}
 
 
 def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> tuple[str, list[dict[str, Any]]]:
@@ -239,9 +258,10 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
         estimator = cls(**cell.estimator_params(cls))
         phase.name = "prepare(train)"
         X, prepare_train = train.inputs(estimator)
+        fit_params = _known(cls, cell, phase)
         phase.name = "fit"
         t0 = time.perf_counter()
-        estimator.fit(X, train.labels)
+        estimator.fit(X, train.labels, **fit_params)
         train_s = time.perf_counter() - t0
         del X
         phase.name = "synapses"
