@@ -49,6 +49,11 @@ class MethodEntry:
     params: dict[str, tuple[Any, ...]]
     label: str | None = None
 
+#: ``[robustness] training_corruption = true``: also test at the training corruption
+TRAINING_CORRUPTION_KEY = "training_corruption"
+#: its condition name
+TRAINING_CONDITION = "robustness:training_corruption=1"
+
 
 @dataclass(frozen=True)
 class Robustness:
@@ -61,9 +66,14 @@ class Robustness:
     ----------
     values : dict of str to tuple of float
         Axis name -> the values to test at (axes not swept are absent or empty).
+    training_corruption : bool
+        Also test at the training corruption (all corruption axes at once: the condition
+        ``robustness:training_corruption=1``). The paper states neither its training nor its
+        test corruption (§4), so the report sets this beside the main test condition.
     """
 
     values: Mapping[str, tuple[float, ...]] = field(default_factory=dict)
+    training_corruption: bool = False
 
     def swept(self) -> list[tuple[str, tuple[float, ...]]]:
         """(axis, values) of every swept axis, in registry order."""
@@ -72,7 +82,9 @@ class Robustness:
     def to_dict(self) -> dict[str, list[float]]:
         """The axes as lists: a corruption axis always, another only when swept (so configs
         without one keep their key)."""
-        return {a: list(self.values.get(a, ())) for a, axis in AXES.items() if axis.corruption or self.values.get(a)}
+        d: dict[str, Any] = {a: list(self.values.get(a, ())) for a, axis in AXES.items()
+                             if axis.corruption or self.values.get(a)}
+        return d | ({TRAINING_CORRUPTION_KEY: True} if self.training_corruption else {})
 
 
 @dataclass(frozen=True)
@@ -355,7 +367,11 @@ def _method(table: Mapping[str, Any], where: str) -> MethodEntry:
 def _robustness(table: Any, source: type[DataSource], where: str) -> Robustness:
     if not isinstance(table, Mapping):
         raise InputError(f"{where} must be a table of {', '.join(AXES)}")
-    _reject_unknown(table, tuple(AXES), where, "[robustness]")
+    _reject_unknown(table, (*AXES, TRAINING_CORRUPTION_KEY), where, "[robustness]")
+    at_training = table.get(TRAINING_CORRUPTION_KEY, False)
+    if not isinstance(at_training, bool):
+        raise InputError(f"{where}.{TRAINING_CORRUPTION_KEY} = {at_training!r}: must be true (also test at the "
+                         "training corruption) or false")
     if not set(CORRUPTION_AXES) <= set(source.axes):  # the always-added no-corruption condition needs them
         raise InputError(f'{where}: source = "{source.name}" has no test corruption to vary '
                          f"(it supports {', '.join(source.axes) or 'no robustness axis'}); remove [robustness]")
@@ -374,7 +390,7 @@ def _robustness(table: Any, source: type[DataSource], where: str) -> Robustness:
             raise InputError(f"{where}.{name} = {values!r}: repeats a value (conditions are named "
                              f"by {', '.join(labels)}); list each value once")
         axes[name] = checked
-    return Robustness(axes)
+    return Robustness(axes, training_corruption=at_training)
 
 
 def _report(table: Any, where: str) -> ReportOptions:

@@ -32,8 +32,10 @@ from gslbench.datasets.axes import CORRUPTION_AXES, NONE_CONDITION, condition_na
 from gslbench.datasets.source import UNKNOWN, DataSource, Split
 from gslbench.methods.base import Method, load_method
 
-from gslbench.benchmark.harness.config import Robustness
+from gslbench.benchmark.harness.config import TRAINING_CONDITION, Robustness
 from gslbench.benchmark.harness.matrix import Cell, canonical_json
+from gslbench.benchmark.harness.operating_point import training_threshold
+from gslbench.benchmark.harness.presentation_order import restore, shuffled_order, take
 from gslbench.benchmark.harness.schema import RESULT_COLUMNS
 from gslbench.benchmark.harness.signals import quiet_worker
 
@@ -58,9 +60,10 @@ def conditions(source: DataSource, robustness: Robustness | None) -> list[Condit
     """The test conditions of every cell on ``source``.
 
     ``"test"`` first; then, if ``robustness`` is given, one condition per swept axis and value
-    with that one axis changed in the test sets (:meth:`DataSource.at_condition`), and
-    ``robustness:none=0`` (every corruption axis zero). A condition that equals the source's own
-    test sets uses them.
+    with that one axis changed in the test sets (:meth:`DataSource.at_condition`),
+    ``robustness:training_corruption=1`` when asked (:meth:`DataSource.at_training_corruption`),
+    and ``robustness:none=0`` (every corruption axis zero). A condition that equals the source's
+    own test sets uses them.
     """
     out = [Condition("test", source)]
     if robustness is None:
@@ -68,6 +71,8 @@ def conditions(source: DataSource, robustness: Robustness | None) -> list[Condit
     for axis, values in robustness.swept():
         for value in values:
             out.append(Condition(condition_name(axis, value), source.at_condition({axis: value})))
+    if robustness.training_corruption:
+        out.append(Condition(TRAINING_CONDITION, source.at_training_corruption()))
     out.append(Condition(NONE_CONDITION, source.at_condition(dict.fromkeys(CORRUPTION_AXES, 0.0))))
     return out
 
@@ -182,12 +187,15 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
     """Preprocess (``prepare`` + ``prepare_fitted``, timed together) and predict (timed) a
     split's test sets with a fitted estimator.
 
-    ``accuracy`` is over the test sets of rooms the model was trained on; with ``scores``, each
-    set's top score is read after the timed ``predict``.
+    The sets are handed over in a seeded random order (:mod:`gslbench.benchmark.harness.presentation_order`),
+    never class by class; predictions and scores are recorded in the stored order. ``accuracy``
+    is over the test sets of rooms the model was trained on; with ``scores``, each set's top
+    score is read after the timed ``predict``.
     """
     y_true = split.labels
+    order = shuffled_order(cond.source.data_key(), len(y_true))
     phase.name = f"prepare({cond.name})"
-    Xt, prepare_s = split.inputs(estimator)
+    Xt, prepare_s = take(split, order).inputs(estimator)
     if getattr(type(estimator), "prepare_fitted", Method.prepare_fitted) is not Method.prepare_fitted:  # declared by the method
         phase.name = f"prepare_fitted({cond.name})"
         t0 = time.perf_counter()
@@ -199,6 +207,7 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
     predict_s = time.perf_counter() - t0
     if y_pred.shape != y_true.shape:
         raise ValueError(f"predict returned {y_pred.shape} labels for {len(y_true)} test sets")
+    y_pred = restore(y_pred, order)
     known = y_true != UNKNOWN
     out = {
         "n_test": len(y_true), "accuracy": float(np.mean(y_pred[known] == y_true[known])) if known.any() else None,
@@ -209,6 +218,7 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
     if scores:
         phase.name = f"scores({cond.name})"
         source, top = top_scores(estimator, Xt, len(y_true))
+        top = None if top is None else restore(top, order)
         out.update(score_source=source, scores=None if top is None else json.dumps([float(v) for v in top]))
     return out
 
@@ -264,6 +274,11 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
         del X
         phase.name = "synapses"
         synapses = estimator.synapses()
+        threshold = None
+        if cell.source.withheld:  # the rejection threshold, from the training sets only
+            phase.name = "operating point (cross-validation over the training sets)"
+            threshold = training_threshold(lambda: cls(**cell.estimator_params(cls)), train,
+                                           lambda est, Xs, n: top_scores(est, Xs, n)[1])
         rows = []
         tested: dict[str, dict[str, Any]] = {}  # dataset key -> its test results (a spec is tested once)
         for cond in conds:
@@ -275,9 +290,10 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
             row = _base_row(cell, cond)
             row.update(
                 tested[key], n_train=len(train), prepare_train_ms_per_set=_ms_per_set(prepare_train, len(train)),
-                train_s=train_s, status="ok",
+                train_s=train_s, status="ok", score_threshold=threshold,
                 connections=None if synapses is None else int(synapses.connections),
                 free_parameters=None if synapses is None else int(synapses.free_parameters),
+                pruned_connections=None if synapses is None else getattr(synapses, "pruned_connections", None),
             )
             rows.append(row)
         return cell.key, rows

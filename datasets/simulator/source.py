@@ -5,12 +5,15 @@ Its ``[dataset]`` keys are the :class:`~gslbench.datasets.simulator.spec.Dataset
 furniture changes) and ``unknown_rooms = ["storage"]`` (§5.3, "the effects of other unknown
 objects ... have not yet been tested"): those rooms' training sets are withheld, their test
 sets stay, labelled -1 (unknown), and the trained model knows the other rooms only.
-It supports every robustness axis of :data:`gslbench.datasets.axes.AXES`.
+``validation = k`` (tuning studies): each room's last ``k`` training runs are the test split (a
+validation split; ``test_per_room`` must be 0, so no test set is generated or seen).
+It supports every robustness axis of :data:`gslbench.datasets.axes.AXES` (not with ``validation``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 from collections import OrderedDict
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -43,10 +46,13 @@ class RoomsSource(DataSource):
         The generator's spec (rooms folder resolved, seed included).
     unknown_rooms : tuple of str
         Rooms whose training sets are withheld.
+    validation : int
+        Training runs per room held out as the test split (0: the dataset's own test sets).
     """
 
     name: ClassVar[str] = "rooms"
-    keys: ClassVar[tuple[str, ...]] = (*(f.name for f in fields(DatasetSpec) if f.name != "seed"), "unknown_rooms")
+    keys: ClassVar[tuple[str, ...]] = (*(f.name for f in fields(DatasetSpec) if f.name != "seed"), "unknown_rooms",
+                                       "validation")
     axes: ClassVar[tuple[str, ...]] = tuple(AXES)
     columns: ClassVar[dict[str, str]] = {"train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL"}
     gallery_title: ClassVar[str | None] = "Room characters"
@@ -54,14 +60,17 @@ class RoomsSource(DataSource):
 
     spec: DatasetSpec = field(default_factory=DatasetSpec)
     unknown_rooms: tuple[str, ...] = ()
+    validation: int = 0
 
     # ------------------------------------------------------------------ config
     @classmethod
     def from_table(cls, table: Mapping[str, Any], config_dir: Path, where: str) -> "RoomsSource":
         """The spec (rooms folder relative to ``config_dir``, which must exist) and unknown rooms."""
-        spec = DatasetSpec.from_mapping({k: v for k, v in table.items() if k != "unknown_rooms"}, where=where)
+        spec = DatasetSpec.from_mapping({k: v for k, v in table.items() if k not in ("unknown_rooms", "validation")},
+                                        where=where)
         spec = resolve_rooms(spec, config_dir, where)
-        return cls(spec=spec, unknown_rooms=_unknown_rooms(table.get("unknown_rooms", []), spec, where))
+        return cls(spec=spec, unknown_rooms=_unknown_rooms(table.get("unknown_rooms", []), spec, where),
+                   validation=_validation(table.get("validation", 0), spec, where))
 
     @property
     def seed(self) -> int:
@@ -75,7 +84,12 @@ class RoomsSource(DataSource):
     def to_dict(self) -> dict[str, Any]:
         """The spec's fields (seed left out), and ``unknown_rooms`` when set."""
         d = {k: v for k, v in self.spec.to_dict().items() if k != "seed"}
-        return d | ({"unknown_rooms": list(self.unknown_rooms)} if self.unknown_rooms else {})
+        return d | self._options()
+
+    def _options(self) -> dict[str, Any]:
+        """``unknown_rooms`` and ``validation`` when set (at their defaults they add nothing to keys)."""
+        return (({"unknown_rooms": list(self.unknown_rooms)} if self.unknown_rooms else {})
+                | ({"validation": self.validation} if self.validation else {}))
 
     # ------------------------------------------------------------------ identity
     def cell_payload(self) -> dict[str, Any]:
@@ -84,17 +98,24 @@ class RoomsSource(DataSource):
         Exactly what cell keys hashed before data sources were plugins, so that every existing
         config keeps its cell keys, derived seeds and results.
         """
-        dataset = self.spec.to_dict() | ({"unknown_rooms": list(self.unknown_rooms)} if self.unknown_rooms else {})
-        return {"dataset": dataset, "rooms": self.spec.key()}
+        return {"dataset": self.spec.to_dict() | self._options(), "rooms": self.spec.key()}
 
     def data_key(self) -> str:
-        """``spec.key()``: the spec and the room files' contents."""
-        return self.spec.key()
+        """``spec.key()``: the spec and the room files' contents (with ``validation``, a hash of
+        both: the held-out split is another test split of the same dataset)."""
+        if not self.validation:
+            return self.spec.key()
+        return hashlib.sha256(f"{self.spec.key()}:validation={self.validation}".encode()).hexdigest()[:16]
 
     # ------------------------------------------------------------------ data
     def split(self, part: str, cache_dir: Path | None = None, keep: int = 1) -> Split:
-        """The ``part`` sets, without the unknown rooms' training sets."""
-        return room_split(load_dataset(self.spec, cache_dir, keep), part, self.unknown_rooms)
+        """The ``part`` sets, without the unknown rooms' training sets (with ``validation``, the
+        training sets split into the fitted part and the held-out test part)."""
+        data = load_dataset(self.spec, cache_dir, keep)
+        if not self.validation:
+            return room_split(data, part, self.unknown_rooms)
+        fitted, held_out = validation_splits(room_split(data, "train", self.unknown_rooms), self.validation)
+        return fitted if part == "train" else held_out
 
     def needs_generating(self, cache_dir: Path) -> bool:
         """Whether ``cache_dir`` lacks this spec's npz."""
@@ -113,6 +134,9 @@ class RoomsSource(DataSource):
         :mod:`gslbench.datasets.simulator.generate`), so only the changed field differs from the
         own test sets; the training sets are not generated.
         """
+        if self.validation:
+            raise InputError("[dataset] validation: the test split is held-out training runs; it has no "
+                             "robustness conditions: remove [robustness] or validation")
         corruption = dataclasses.replace(self.spec.test_corruption,
                                          **{a: v for a, v in changes.items() if a in CORRUPTION_AXES})
         others = {SPEC_FIELDS[a]: v for a, v in changes.items() if a not in CORRUPTION_AXES}
@@ -121,9 +145,16 @@ class RoomsSource(DataSource):
             return self
         return dataclasses.replace(self, spec=test_only)
 
+    def at_training_corruption(self) -> "RoomsSource":
+        """Test sets only at the training corruption (paired draws, as :meth:`at_condition`)."""
+        return self.at_condition(dataclasses.asdict(self.spec.train_corruption))
+
     def row_values(self) -> dict[str, Any]:
-        """Training and test corruption, initial heading error, furniture changes."""
+        """Training and test corruption (with ``validation``: the training corruption, the held-out
+        runs' own), initial heading error, furniture changes."""
         train, test, spec = self.spec.train_corruption, self.spec.test_corruption, self.spec
+        if self.validation:
+            test = train
         return {
             "train_sonar": train.sonar, "train_rotation_deg": train.rotation_deg, "train_translation": train.translation,
             "test_sonar": test.sonar, "test_rotation_deg": test.rotation_deg, "test_translation": test.translation,
@@ -217,6 +248,36 @@ def _unknown_rooms(value: Any, spec: DatasetSpec, where: str) -> tuple[str, ...]
         raise InputError(f"{where}.unknown_rooms = {value!r}: leaves {len(names) - len(value)} known room(s); "
                          "a classifier needs at least 2, so withhold fewer rooms")
     return tuple(value)
+
+
+def _validation(value: Any, spec: DatasetSpec, where: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise InputError(f"{where}.validation = {value!r}: must be an integer >= 0 (training runs per room held out)")
+    if value and not value < spec.train_per_room:
+        raise InputError(f"{where}.validation = {value}: must be below train_per_room ({spec.train_per_room}), "
+                         "so that every room keeps training runs")
+    if value and spec.test_per_room:
+        raise InputError(f"{where}.validation = {value}: the test split is the held-out training runs; "
+                         "set test_per_room = 0 (no test set is generated)")
+    return value
+
+
+def validation_splits(train: Split, k: int) -> tuple[Split, Split]:
+    """(fitted, held out): each room's training sets without, and then only, its last ``k``.
+
+    For tuning studies: the held-out training runs take the place of the test sets, so a default
+    is chosen without looking at any test set.
+    """
+    position = np.zeros(len(train), dtype=np.int64)
+    for label in np.unique(train.labels):
+        where = np.flatnonzero(train.labels == label)
+        position[where] = np.arange(len(where)) - len(where)  # -k .. -1: the room's last k runs
+    held = position >= -k
+
+    def part(mask: np.ndarray) -> Split:
+        return Split(labels=train.labels[mask], classes=train.classes, runs=[r for r, m in zip(train.runs, mask) if m])
+
+    return part(~held), part(held)
 
 
 def cache_path(spec: DatasetSpec, cache_dir: Path) -> Path:

@@ -17,8 +17,8 @@ learned from the training runs, searching the run's rotation as well as its tran
 - **per-leg chain** (``leg_correction=True``, off by default): after the rigid placement, the
   heading of every turn is corrected in order, each correction rotating the rest of the run
   about that turn's pivot (:mod:`gslbench.methods.drift.legs`). It undoes drift, but it also lets a
-  wrong room's map bend a run into shape; measured at the paper's corruption it costs
-  accuracy (``benchmark/configs/drift_ideas.toml``), so it is an option.
+  wrong room's map bend a run into shape; on the tuning seeds' validation runs it gains
+  nothing over the rigid placement (``reports/tuning/drift``), so it is an option.
 
 **Phases** (:mod:`gslbench.methods.base`): ``prepare`` splits each run into its legs (the same
 for a fitted or an unfitted estimator); the search of every run against every room's map is
@@ -92,7 +92,11 @@ class DriftMatchClassifier(Method):
         Standard deviation of the Gaussian prior on a turn's heading error (its penalty is
         ``delta**2 / (2 sigma**2)`` nats against the points' log-likelihood).
     window_legs : int
-        Legs whose points decide each turn's correction.
+        Legs whose points decide each turn's correction (with ``leg_correction``). 8 and
+        ``leg_correction=False`` were chosen on the tuning seeds 90-92 by validation accuracy
+        (``benchmark/configs/tuning_drift.toml``, ``reports/tuning/drift``): rigid placement and
+        the chain with 8 legs both scored 100 %, windows of 4 and 2 legs 98.3 and 97.5 %; the
+        tie goes to the rigid placement, cheaper by 45 % of the recall time.
     max_points : int
         Points per run used for alignment and scoring (every k-th point of each leg).
     map_passes : int
@@ -106,6 +110,10 @@ class DriftMatchClassifier(Method):
     classes_ : ndarray of shape (n_rooms,)
     maps_ : _Maps
         Every room's fine fields and the coarse bank.
+    radius_ : float
+        Half-side of the square binned around a run's centroid in the global search, metres:
+        the farthest a training point lies from its run's centroid, rounded up to a coarse cell
+        (chosen on the training runs; it was a fixed 11 m set from the built-in rooms' sizes).
     """
 
     def __init__(
@@ -122,7 +130,7 @@ class DriftMatchClassifier(Method):
         max_turn_error_deg: float = 30.0,
         turn_step_deg: float = 1.0,
         turn_prior_deg: float = 10.0,
-        window_legs: int = 4,
+        window_legs: int = 8,
         max_points: int = 600,
         map_passes: int = 2,
         map_margin_m: float = 1.0,
@@ -174,6 +182,7 @@ class DriftMatchClassifier(Method):
         if len(legs) != len(y) or len(legs) == 0:
             raise InputError(f"fit: {len(legs)} training sets and {len(y)} labels; give one label per set, at least one set")
         self.classes_ = np.unique(y)
+        self.radius_ = _search_radius(legs, self.coarse_cell_m)
         fine, coarse = [], []
         for label in self.classes_:
             points = self._register([leg for leg, lab in zip(legs, y) if lab == label])
@@ -194,9 +203,7 @@ class DriftMatchClassifier(Method):
 
     # ------------------------------------------------------------------ internals
     def _radius(self) -> float:
-        # a run's points lie within the sonar range (10.7 m) of its trajectory; 11 m around the
-        # centroid keeps all but far outliers of the built-in rooms (at most 16 m x 12.7 m, §4)
-        return 11.0
+        return self.radius_
 
     def _field(self, points: np.ndarray, coarse: bool) -> Any:
         from gslbench.methods.drift.fields import build_field
@@ -303,3 +310,12 @@ def _legs(X: Any) -> list[Legs]:
     raise InputError("X: expected the output of DriftMatchClassifier.prepare (a list of Legs); call prepare(runs) first")
 
 
+def _search_radius(runs: Sequence[Legs], cell: float) -> float:
+    """Half-side of the square binned around a run's centroid in the global search, metres.
+
+    Chosen from the training runs, not from the rooms' sizes: the farthest any training point
+    lies from its run's centroid (so no rotation pushes a training point out), rounded up to a
+    whole coarse cell. A test run's points beyond it are outliers the maps never saw.
+    """
+    far = max((float(np.hypot(*(r.points - r.points.mean(axis=0)).T).max()) for r in runs if len(r.points)), default=cell)
+    return float(np.ceil(far / cell) * cell)

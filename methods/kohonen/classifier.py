@@ -11,8 +11,9 @@ module reads it from what the paper says of it (§4.3, §5.1):
 - three preprocessing steps: *gross shifting* (§4.3, shared with every method), *fine
   shifting* ("recall several times on sampled and incrementally shifted sonar data until a best
   fit between the Kohonen mesh and sonar data is found", §5.1) and *dormant node pruning*
-  (nodes that win fewer than ``min_wins`` training points after training are removed before
-  recall).
+  (nodes that win too few training points after training are removed before recall: fewer
+  than ``min_win_share`` times a node's mean share of its room's points, so that the threshold
+  means the same whatever the number of training sets).
 
 Fine shifting is the slow step of the paper; :mod:`gslbench.methods.kohonen.fine_shift` does it exactly (the same
 shift and score as a brute-force loop) but fast.
@@ -104,9 +105,16 @@ class KohonenClassifier(CloudMethod):
     shift_rotations_deg : tuple of float
         Rotations about the cloud's centroid tried besides none (degrees); empty: none.
     prune_dormant : bool
-        Remove the nodes that win fewer than ``min_wins`` training points (§5.1).
-    min_wins : int
-        Wins a node needs to survive pruning (1: only nodes that win nothing go).
+        Remove the nodes that win too few training points (§5.1; see ``min_win_share``).
+    min_win_share : float
+        A node survives pruning when it wins at least this share of its map's mean wins per node
+        (the room's training points / nodes); 0 keeps every node. Relative, so that it means the
+        same at any number of training sets. 0.75 was chosen on the tuning seeds 90-92 by
+        validation accuracy (``benchmark/configs/tuning_kohonen.toml``, ``reports/tuning/kohonen``):
+        the largest share in 0.01-1.0 whose validation accuracy (95.83 %) is not below the
+        unpruned map's (94.17 %); it prunes about 27 % of the nodes (1.0 prunes half and scores
+        88.33 %). The differences up to 0.75 are one or two validation sets: within noise.
+        The former ``min_wins = 1`` (an absolute count) pruned no node on any seed.
     random_state : int, RandomState or None
         Seeds each room's map (initialisation and the order of training points).
 
@@ -117,12 +125,17 @@ class KohonenClassifier(CloudMethod):
         Every trained node, metres, in the gross-shifted frame.
     wins_ : ndarray of shape (n_rooms, rows * cols), int64
         Training points each node wins (is nearest to).
+    min_wins_ : ndarray of shape (n_rooms,)
+        Each room's pruning threshold in training points (``min_win_share`` x mean wins per node).
     nodes_ : list of ndarray of shape (n_nodes_r, 2)
         The nodes used at recall (all of them, or those surviving pruning).
     table_ : gslbench.methods.kohonen.fine_shift_table.DistanceTable or None
         Distance lookup tables of the fine-shift search (built in ``fit``; None without it).
     """
 
+    #: switches that leave the maps' training draws alone (recall-time search, pruning after
+    #: training): variants differing only in them share a random_state, so they are paired
+    paired_params = ("fine_shift", "shift_range_m", "shift_step_m", "shift_rotations_deg", "prune_dormant", "min_win_share")
     parameter_constraints = {
         "map_shape": [ListOf(Integer(1), length=2, names=("rows", "cols"))],
         "sigma": [Real(0, closed="neither")],
@@ -134,7 +147,7 @@ class KohonenClassifier(CloudMethod):
         "shift_step_m": [Real(0, closed="neither")],
         "shift_rotations_deg": [ListOf(Real(-180, 180))],
         "prune_dormant": [Boolean()],
-        "min_wins": [Integer(1)],
+        "min_win_share": [Real(0)],
         "random_state": [*RANDOM_STATE],
     }
     runtime_imports = ("minisom", "scipy.spatial", "gslbench.methods.kohonen.fine_shift",
@@ -152,7 +165,7 @@ class KohonenClassifier(CloudMethod):
         shift_step_m: float = 0.05,
         shift_rotations_deg: tuple[float, ...] = (),
         prune_dormant: bool = True,
-        min_wins: int = 1,
+        min_win_share: float = 0.75,
         random_state: int | np.random.RandomState | None = 0,
     ) -> None:
         self.map_shape = map_shape
@@ -165,7 +178,7 @@ class KohonenClassifier(CloudMethod):
         self.shift_step_m = shift_step_m
         self.shift_rotations_deg = shift_rotations_deg
         self.prune_dormant = prune_dormant
-        self.min_wins = min_wins
+        self.min_win_share = min_win_share
         self.random_state = random_state
 
     # ------------------------------------------------------------------ validation
@@ -220,11 +233,14 @@ class KohonenClassifier(CloudMethod):
             wins.append(np.bincount(_nearest(points, w), minlength=len(w)))
         self.weights_ = np.stack(weights)
         self.wins_ = np.stack(wins)
-        keep = self.wins_ >= self.min_wins if self.prune_dormant else np.ones_like(self.wins_, dtype=bool)
-        for label, k, w in zip(self.classes_, keep, self.wins_):
+        mean_wins = self.wins_.sum(axis=1, keepdims=True) / self.wins_.shape[1]
+        self.min_wins_ = self.min_win_share * mean_wins[:, 0]
+        keep = self.wins_ >= self.min_wins_[:, None] if self.prune_dormant else np.ones_like(self.wins_, dtype=bool)
+        for label, k, w, m in zip(self.classes_, keep, self.wins_, self.min_wins_):
             if not k.any():
-                raise InputError(f"min_wins = {self.min_wins}: would prune every node of room {label!r} "
-                                 f"(its busiest node wins {w.max()} training points); lower min_wins")
+                raise InputError(f"min_win_share = {self.min_win_share}: would prune every node of room {label!r} "
+                                 f"(its busiest node wins {w.max()} training points, the threshold is {m:.1f}); "
+                                 "lower min_win_share")
         self.nodes_ = [w[k] for w, k in zip(self.weights_, keep)]
         self.shifts_, self.rotations_ = shifts, rotations
         self.table_ = None
@@ -323,7 +339,8 @@ class KohonenClassifier(CloudMethod):
         layers = {f"map {label}": {"connections": 2 * len(n), "free_parameters": 2 * len(n)}
                   for label, n in zip(self.classes_, self.nodes_)}
         total = sum(layer["connections"] for layer in layers.values())
-        return Synapses(connections=total, free_parameters=total, layers=layers)
+        pruned = 2 * int(self.weights_.shape[0] * self.weights_.shape[1]) - total  # two weights per pruned node
+        return Synapses(connections=total, free_parameters=total, layers=layers, pruned_connections=pruned)
 
 
 def _nearest(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
