@@ -50,7 +50,7 @@ MAX_SEED = 2**32 - 1
 BOUNDS: dict[str, Bound] = {
     # [dataset]: the paper's protocol has 16 / 18 sets per room (§4)
     "train_per_room": Bound(1, 1000, integer=True),
-    "test_per_room": Bound(1, 1000, integer=True),
+    "test_per_room": Bound(0, 1000, integer=True),  # 0 with `validation = k` (no test sets)
     "seed": Bound(0, MAX_SEED, integer=True),
     "seeds.count": Bound(1, 1000, integer=True),
     "start_heading_error_deg": Bound(0, 180),
