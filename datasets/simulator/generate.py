@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -153,10 +153,27 @@ def generate(spec: DatasetSpec, splits: Sequence[str] = ("train", "test")) -> Da
         Flat arrays in the npz exchange format, train sets first.
     """
     rooms = load_rooms(spec.rooms)
+    return dataset_from_runs(
+        ((split, r, run) for split, r, _, run in simulate_sets(spec, splits, rooms)), [r.name for r in rooms], spec.canonical_json()
+    )
+
+
+def dataset_from_runs(runs: Iterable[tuple[str, int, SimulatedRun]], class_names: Sequence[str], spec_json: str) -> Dataset:
+    """Flatten simulated runs into a :class:`Dataset` (the npz exchange format).
+
+    Parameters
+    ----------
+    runs : iterable of (split, class index, SimulatedRun)
+        In dataset order.
+    class_names : sequence of str
+        The class (room) names, in label order.
+    spec_json : str
+        The generating spec's canonical JSON.
+    """
     pts, pts_true, pp, pt, pd, labels, split_names, images = [], [], [], [], [], [], [], []
     n_pts = n_poses = 0
     offsets, pose_offsets = [0], [0]
-    for split, r, _, run in simulate_sets(spec, splits, rooms):
+    for split, r, run in runs:
         pts.append(run.points)
         pts_true.append(run.points_true)
         pp.append(run.point_pose + n_poses)
@@ -178,9 +195,9 @@ def generate(spec: DatasetSpec, splits: Sequence[str] = ("train", "test")) -> Da
         pose_offsets=np.array(pose_offsets, dtype=np.int64),
         labels=np.array(labels, dtype=np.int64),
         split=np.array(split_names, dtype="U5"),
-        rooms=np.array([r.name for r in rooms], dtype=str),
+        rooms=np.array(list(class_names), dtype=str),
         images=np.array(images, dtype=np.uint8).reshape(-1, *IMAGE_SHAPE),
-        spec_json=spec.canonical_json(),
+        spec_json=spec_json,
         points_true=np.vstack(pts_true) if pts_true else np.empty((0, 2)),
     )
 
