@@ -23,7 +23,7 @@ from gslbench.datasets.errors import InputError
 from gslbench.datasets.simulator.furniture import change_furniture
 from gslbench.datasets.simulator.robot import explore
 from gslbench.datasets.rooms import Room, load_rooms
-from gslbench.datasets.simulator.sonar import N_SECTORS, RoomGeometry, cone_offsets, map_points, ring_offsets, ring_ranges
+from gslbench.datasets.simulator.sonar import N_SECTORS, RoomGeometry, cone_offsets, map_points, ring_offsets, ring_ranges, sensor_faults
 from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
 
 #: split name -> the split id that keys its random streams
@@ -104,6 +104,8 @@ def simulate_run(model: RoomModel, keys: np.ndarray, corruption: Corruption, spe
         poses_true, ring, cone_offsets(so.beam_deg, so.sub_rays), g.segs, g.normals, g.seg_vertex, g.verts,
         np.radians(so.incidence_cutoff_deg), so.min_range, so.max_range, N_SECTORS,
     )
+    if so.dropout_rate > 0 or so.false_echo_rate > 0:
+        ranges = sensor_faults(ranges, so.dropout_rate, so.false_echo_rate, keys[SONAR], so.min_range, so.max_range)
     points, points_true, point_pose, sensed, calc, transducer = map_points(
         ranges, poses_true, poses_dr, ring, corruption.sonar, keys[SONAR]
     )

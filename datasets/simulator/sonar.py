@@ -31,10 +31,12 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from gslbench.datasets.simulator.corruption import six_sigma
+from gslbench.datasets.simulator.corruption import six_sigma, stream_uniform
 
 #: angular sectors for the per-firing edge culling (measured: see ``gslbench perf simulator``)
 N_SECTORS = 64
+#: mixed into the sonar stream key for the fault draws, so that the noise draws stay as they are
+FAULT_SALT = np.uint64(0x5DEECE66D)
 
 
 @dataclass(frozen=True)
@@ -301,3 +303,47 @@ def map_points(ranges, poses_true, poses_dr, ring, c_sonar, key):
             point_pose[k], sensed[k], calc[k], transducer[k] = f, rs, r, i
             k += 1
     return points, points_true, point_pose, sensed, calc, transducer
+
+
+@numba.njit(cache=True)
+def sensor_faults(ranges, dropout_rate, false_echo_rate, key, min_range, max_range):
+    """A real ring's faults applied to the true ranges R_calc (``[dataset.sonar]`` options).
+
+    * *Dropout* (probability ``dropout_rate`` per reading that has an echo): the echo is lost
+      and the Polaroid reports its maximum range, i.e. no point is mapped (NaN).
+    * *False echo* (probability ``false_echo_rate`` per reading, echo or not): crosstalk from
+      another transducer or an early multipath return makes the reading short: its range is
+      uniform in [``min_range``, R], R the reading's true range (``max_range`` if it had no
+      echo). It then gets the sonar corruption like any reading. It takes precedence over a
+      dropout of the same reading.
+
+    Draws ``3 * (f * n_transducers + i) + {0, 1, 2}`` of the stream ``key ^ FAULT_SALT`` decide
+    reading i of firing f, so the noise draws of :func:`map_points` are untouched.
+
+    Parameters
+    ----------
+    ranges : ndarray of shape (n_firings, n_transducers)
+        R_calc, NaN where no echo.
+    dropout_rate, false_echo_rate : float
+        Probabilities in [0, 1].
+    key : uint64
+        The set's sonar stream key.
+    min_range, max_range : float
+
+    Returns
+    -------
+    ndarray of shape (n_firings, n_transducers)
+    """
+    n_f, n_t = ranges.shape
+    out = ranges.copy()
+    k = key ^ FAULT_SALT
+    for f in range(n_f):
+        for i in range(n_t):
+            d = 3 * (f * n_t + i)
+            r = ranges[f, i]
+            if false_echo_rate > 0.0 and stream_uniform(k, d + 1) < false_echo_rate:
+                top = max_range if np.isnan(r) else r
+                out[f, i] = min_range + (top - min_range) * stream_uniform(k, d + 2)
+            elif dropout_rate > 0.0 and not np.isnan(r) and stream_uniform(k, d) < dropout_rate:
+                out[f, i] = np.nan
+    return out

@@ -43,6 +43,10 @@ class Corruption:
         return self
 
 
+#: SonarSpec fields that simulate a real ring's faults (left out of the spec's JSON when 0)
+SONAR_FAULTS = ("dropout_rate", "false_echo_rate")
+
+
 @dataclass(frozen=True)
 class SonarSpec:
     """The sonar ring (defaults: a Polaroid 6500 ring of 24 transducers at 15 degrees).
@@ -59,6 +63,12 @@ class SonarSpec:
         Polaroid 6500 limits in metres; no point is mapped when nothing echoes in range.
     sub_rays : int
         Rays sampling the cone (ignored when ``beam_deg`` is 0).
+    dropout_rate : float
+        Probability that a reading's echo is lost (a max-range reading: no point); 0 = the
+        paper's ideal ring (:func:`gslbench.datasets.simulator.sonar.sensor_faults`).
+    false_echo_rate : float
+        Probability that a reading is a short false echo (crosstalk), uniform between
+        ``min_range`` and the true range; 0 = none.
     """
 
     transducers: int = 24
@@ -67,6 +77,8 @@ class SonarSpec:
     min_range: float = 0.15
     max_range: float = 10.7
     sub_rays: int = 7
+    dropout_rate: float = 0.0
+    false_echo_rate: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -131,8 +143,16 @@ class DatasetSpec:
 
     # ------------------------------------------------------------------ hashing
     def to_dict(self) -> dict[str, Any]:
-        """The spec as plain JSON-able data (nested dicts)."""
-        return dataclasses.asdict(self)
+        """The spec as plain JSON-able data (nested dicts).
+
+        Sonar fault rates at their default 0 are left out, so that specs written before they
+        existed keep their JSON, keys and cached datasets.
+        """
+        data = dataclasses.asdict(self)
+        for name in SONAR_FAULTS:
+            if data["sonar"][name] == 0:
+                del data["sonar"][name]
+        return data
 
     def canonical_json(self) -> str:
         """Order-independent JSON text of the spec."""
@@ -236,6 +256,8 @@ def _validate_sonar(s: SonarSpec, where: str) -> SonarSpec:
         raise InputError(f"{where}: min_range {s.min_range} and max_range {s.max_range} must satisfy 0 <= min < max")
     if s.sub_rays < 1:
         raise InputError(f"{where}.sub_rays = {s.sub_rays}: must be >= 1")
+    for name in SONAR_FAULTS:
+        _number(getattr(s, name), f"{where}.{name}", 0.0, 1.0)
     return s
 
 
