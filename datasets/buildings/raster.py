@@ -73,6 +73,20 @@ def wall_geometry(solid: np.ndarray, occupancy: OccupancyMap, row0: int, col0: i
     return RoomGeometry.from_polygons(wall_polygons(solid, occupancy, row0, col0))
 
 
+def crop_geometry(geometry: RoomGeometry, x0: float, y0: float, x1: float, y1: float) -> RoomGeometry:
+    """The edges of ``geometry`` whose bounding box meets the box [x0, x1] x [y0, y1], and their corners."""
+    segs = geometry.segs
+    keep = (
+        (np.maximum(segs[:, 0], segs[:, 2]) >= x0) & (np.minimum(segs[:, 0], segs[:, 2]) <= x1)
+        & (np.maximum(segs[:, 1], segs[:, 3]) >= y0) & (np.minimum(segs[:, 1], segs[:, 3]) <= y1)
+    )
+    seg_vertex = geometry.seg_vertex[keep]
+    used = np.unique(seg_vertex)
+    index = np.full(len(geometry.verts), -1, dtype=np.int64)
+    index[used] = np.arange(len(used))
+    return RoomGeometry(segs[keep], geometry.normals[keep], index[seg_vertex], geometry.verts[used])
+
+
 def raster_free_space(floor: np.ndarray, occupancy: OccupancyMap, row0: int, col0: int, radius: float) -> FreeSpace:
     """The robot's planning grid from a window's floor pixels (module docstring).
 

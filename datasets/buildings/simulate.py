@@ -22,8 +22,9 @@ import numpy as np
 from skimage.morphology import remove_small_objects
 
 from gslbench.datasets.buildings.building import SPECK_AREA_M2, Building, BuildingRoom
-from gslbench.datasets.buildings.raster import raster_free_space, wall_geometry
+from gslbench.datasets.buildings.raster import crop_geometry, raster_free_space, wall_geometry
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.simulator.sonar import RoomGeometry
 
 #: floor windows keep this many non-floor pixels around the room
 PAD_PX = 3
@@ -38,13 +39,28 @@ def _window(building: Building, room: BuildingRoom, margin_px: int) -> tuple[sli
     )
 
 
-def _crop(image: np.ndarray, rows: slice, cols: slice, fill: bool) -> np.ndarray:
+def _crop(image: np.ndarray, rows: slice, cols: slice, fill: bool | int) -> np.ndarray:
     """``image[rows, cols]`` where the window may leave the image (outside is ``fill``)."""
-    out = np.full((rows.stop - rows.start, cols.stop - cols.start), fill, dtype=bool)
+    out = np.full((rows.stop - rows.start, cols.stop - cols.start), fill, dtype=image.dtype)
     r0, r1 = max(rows.start, 0), min(rows.stop, image.shape[0])
     c0, c1 = max(cols.start, 0), min(cols.stop, image.shape[1])
     out[r0 - rows.start : r1 - rows.start, c0 - cols.start : c1 - cols.start] = image[r0:r1, c0:c1]
     return out
+
+
+def open_walls(building: Building, furnished: bool = False) -> RoomGeometry:
+    """Every wall of the occupancy map (non-free pixels, ROS semantics), for ``doors = "open"``.
+
+    With ``furnished``, the furniture of ``furnished.png`` too. Outside the image counts as solid.
+    """
+    occ = building.map
+    solid = ~occ.free()
+    if furnished:
+        solid |= ~building.furnished
+    speck_px = int(round(SPECK_AREA_M2 / occ.resolution**2))
+    if speck_px > 1:
+        solid = remove_small_objects(solid, max_size=speck_px - 1)
+    return wall_geometry(solid, occ, 0, 0)
 
 
 class BuildingRoomModel:
@@ -61,6 +77,8 @@ class BuildingRoomModel:
         Use ``furnished.png``'s furniture (module docstring).
     max_range : float
         Sonar range: how far around the room the open-door geometry reaches.
+    open_geometry : RoomGeometry, optional
+        ``open_walls(building, furnished)``, when already computed for another room.
 
     Attributes
     ----------
@@ -72,7 +90,7 @@ class BuildingRoomModel:
     """
 
     def __init__(self, building: Building, room: BuildingRoom, radius: float, doors: str = "closed",
-                 furnished: bool = False, max_range: float = 10.7):
+                 furnished: bool = False, max_range: float = 10.7, open_geometry: RoomGeometry | None = None):
         if doors not in DOORS:
             raise InputError(f"doors = {doors!r}: must be one of {', '.join(DOORS)}")
         if furnished and building.furnished is None:
@@ -81,21 +99,19 @@ class BuildingRoomModel:
         occ = building.map
         speck_px = int(round(SPECK_AREA_M2 / occ.resolution**2))
         rows, cols = _window(building, room, PAD_PX)
-        floor = _crop(building.labels == room.label, rows, cols, False)
+        floor = _crop(building.labels, rows, cols, 0) == room.label
         if furnished:
             floor &= _crop(building.furnished, rows, cols, True)
         if doors == "closed":
             solid = ~floor
-            s_rows, s_cols = rows, cols
+            if speck_px > 1:
+                solid = remove_small_objects(solid, max_size=speck_px - 1)
+            self.geometry = wall_geometry(solid, occ, rows.start, cols.start)
         else:
-            margin = PAD_PX + int(np.ceil(max_range / occ.resolution))
-            s_rows, s_cols = _window(building, room, margin)
-            solid = _crop(~occ.free(), s_rows, s_cols, True)
-            if furnished:
-                solid |= ~_crop(building.furnished, s_rows, s_cols, True)
-        if speck_px > 1:
-            solid = remove_small_objects(solid, max_size=speck_px - 1)
-        self.geometry = wall_geometry(solid, occ, s_rows.start, s_cols.start)
+            walls = open_walls(building, furnished) if open_geometry is None else open_geometry
+            x0, y0 = occ.to_world(np.array([room.rows.stop - 0.5]), np.array([room.cols.start - 0.5]))[0]
+            x1, y1 = occ.to_world(np.array([room.rows.start - 0.5]), np.array([room.cols.stop - 0.5]))[0]
+            self.geometry = crop_geometry(walls, x0 - max_range, y0 - max_range, x1 + max_range, y1 + max_range)
         self.space = raster_free_space(floor, occ, rows.start, cols.start, radius)
         if len(self.space.cells) == 0:
             raise InputError(f"{room.name}: no free space for a robot of radius {radius:g} m; raise min_room_area_m2 to leave such rooms out")

@@ -20,8 +20,9 @@ The transducers sit at the robot's centre, evenly spaced from its heading.
 Speed: one compiled kernel per run loops over firings. Per firing it computes every
 vertex's bearing and every edge's distance once, bins each edge into the angular sectors it
 covers as seen from the robot, and casts each ray only against the edges of its sector,
-skipping those farther than the best hit so far. Rays per second count every sub-ray and
-every corner line-of-sight ray.
+skipping those farther than the best hit so far. A corner's line of sight is tested only
+when it lies in a cone that has no nearer echo yet (it could change nothing otherwise). Rays
+per second count every sub-ray and every corner line-of-sight ray cast.
 """
 
 from __future__ import annotations
@@ -199,6 +200,8 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
         # bin every edge into the sectors its angular extent covers
         sec_count[:] = 0
         for s in range(n_s):
+            if dmin[s] > max_range:  # beyond range: neither its echo nor its shadow can matter
+                continue
             a0, a1 = v_ang[seg_vertex[s, 0]], v_ang[seg_vertex[s, 1]]
             span = (a1 - a0 + np.pi) % two_pi - np.pi
             lo = a0 if span >= 0 else a1
@@ -211,11 +214,12 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
         # specular echoes: nearest valid sub-ray of each beam
         for i in range(n_t):
             b = np.inf
+            reach = max_range * (1.0 + 1e-9)  # hits beyond the range are no echo either way
             for j in range(n_sub):
                 r = i * n_sub + j
                 dx, dy = rel_c[r] * ch - rel_s[r] * sh, rel_s[r] * ch + rel_c[r] * sh
                 q = int(h_sec + rel_sec[r]) % n_sectors
-                t, s = _nearest(ox, oy, dx, dy, segs, dmin, sec_items, q, sec_count[q], -1, -1, b)
+                t, s = _nearest(ox, oy, dx, dy, segs, dmin, sec_items, q, sec_count[q], -1, -1, min(b, reach))
                 rays += 1
                 if s >= 0 and abs(dx * normals[s, 0] + dy * normals[s, 1]) >= cos_cut:
                     b = t
@@ -226,13 +230,27 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
                 d = v_dist[v]
                 if d < min_range or d > max_range:
                     continue
+                # the corner matters only to cones that contain it and have no nearer echo yet:
+                # test its line of sight only then (the result is the same, with fewer rays)
+                bearing = (v_ang[v] - heading) % two_pi  # in [0, 2 pi), as the ring
+                wanted = False
+                for i in range(n_t):
+                    off = bearing - ring[i]
+                    if off > np.pi:
+                        off -= two_pi
+                    elif off < -np.pi:
+                        off += two_pi
+                    if abs(off) <= half + 1e-12 and d < best[i]:
+                        wanted = True
+                        break
+                if not wanted:
+                    continue
                 q = int((v_ang[v] % two_pi) * per_rad) % n_sectors
                 dx, dy = (verts[v, 0] - ox) / d, (verts[v, 1] - oy) / d
                 t, _ = _nearest(ox, oy, dx, dy, segs, dmin, sec_items, q, sec_count[q], v_first[v], v_second[v], d)
                 rays += 1
                 if t != np.inf:
                     continue
-                bearing = (v_ang[v] - heading) % two_pi  # in [0, 2 pi), as the ring
                 for i in range(n_t):
                     off = bearing - ring[i]
                     if off > np.pi:

@@ -1,0 +1,86 @@
+"""Generate a building dataset: every room of the selected buildings, train and test sets.
+
+Streams are keyed exactly as for the polygon rooms (``(seed, split, class index, set index)``,
+:func:`gslbench.datasets.simulator.corruption.stream_keys`), so ``doors = "open"`` and
+``"closed"`` give the same trajectories (paired draws: only what the sonar sees differs).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Iterator, Sequence
+
+from gslbench.datasets.buildings.building import Building, BuildingRoom
+from gslbench.datasets.buildings.simulate import BuildingRoomModel, open_walls
+from gslbench.datasets.buildings.spec import BuildingsSpec
+from gslbench.datasets.dataset import Dataset
+from gslbench.datasets.errors import InputError
+from gslbench.datasets.simulator.corruption import stream_keys
+from gslbench.datasets.simulator.sonar import RoomGeometry
+from gslbench.datasets.simulator.generate import SPLIT_IDS, SimulatedRun, dataset_from_runs, simulate_run
+
+
+def classes(buildings: list[Building]) -> list[tuple[Building, BuildingRoom]]:
+    """Every kept room of the buildings, in class order."""
+    return [(b, r) for b in buildings for r in b.rooms]
+
+
+def simulate_building_sets(
+    spec: BuildingsSpec, splits: Sequence[str] = ("train", "test"), buildings: list[Building] | None = None
+) -> Iterator[tuple[str, int, SimulatedRun]]:
+    """Yield ``(split, class index, SimulatedRun)`` for every set of the spec, in dataset order."""
+    buildings = spec.load() if buildings is None else buildings
+    sim = spec.simulation
+    radius, max_range = sim.exploration.robot_radius_m, sim.sonar.max_range
+    rooms = classes(buildings)
+    models: dict[tuple[int, bool], BuildingRoomModel] = {}
+    open_geometry: dict[tuple[str, bool], RoomGeometry] = {}  # the walls of doors = "open", per building
+    for split in splits:
+        if split not in SPLIT_IDS:
+            raise InputError(f"split {split!r}: must be one of {', '.join(SPLIT_IDS)}")
+        per_room = sim.train_per_room if split == "train" else sim.test_per_room
+        corruption = sim.train_corruption if split == "train" else sim.test_corruption
+        furnished = split == "test" and spec.test_furniture == "drawn"
+        for c, (building, room) in enumerate(rooms):
+            if per_room == 0:
+                continue
+            if (c, furnished) not in models:
+                walls = None
+                if spec.doors == "open":
+                    if (building.name, furnished) not in open_geometry:
+                        open_geometry[(building.name, furnished)] = open_walls(building, furnished)
+                    walls = open_geometry[(building.name, furnished)]
+                models[(c, furnished)] = BuildingRoomModel(building, room, radius, spec.doors, furnished, max_range, walls)
+            model = models[(c, furnished)]
+            for k in range(per_room):
+                yield split, c, simulate_run(model, stream_keys(sim.seed, SPLIT_IDS[split], c, k), corruption, sim)
+
+
+def generate_buildings(spec: BuildingsSpec, splits: Sequence[str] = ("train", "test")) -> Dataset:
+    """Every data set of a building spec (deterministic: same spec and files, same arrays)."""
+    buildings = spec.load()
+    names = [room.name for _, room in classes(buildings)]
+    return dataset_from_runs(simulate_building_sets(spec, splits, buildings), names, spec.canonical_json())
+
+
+def load_or_generate_buildings(spec: BuildingsSpec, cache_dir: str | Path | None = None) -> Dataset:
+    """The spec's dataset from ``cache_dir/<key>.npz``, generated and cached (atomically) if absent."""
+    if cache_dir is None:
+        return generate_buildings(spec)
+    folder = Path(cache_dir)
+    key = spec.key()
+    path = folder / f"{key}.npz"
+    if path.exists():
+        try:
+            cached = Dataset.load_npz(path)
+            if cached.spec_json == spec.canonical_json():
+                return cached
+        except InputError:
+            pass
+    dataset = generate_buildings(spec)
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / f"{key}.tmp-{os.getpid()}.npz"
+    dataset.save_npz(tmp)
+    os.replace(tmp, path)
+    return dataset

@@ -1,0 +1,128 @@
+"""The spec of one building classification: which buildings, doors, furniture, and the simulation.
+
+A :class:`BuildingsSpec` is one dataset: the rooms of its buildings (``select``, in the given
+order, or every building of the folder by name) are its classes. The simulation keys
+(sets per room, corruption, sonar, exploration, start heading error, seed) are those of the
+room simulator and mean the same (:class:`~gslbench.datasets.simulator.spec.DatasetSpec`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+from gslbench.datasets.buildings.building import MIN_ROOM_AREA_M2, building_folders, load_building, Building
+from gslbench.datasets.buildings.simulate import DOORS
+from gslbench.datasets.characters import SPACE_HEIGHT_M, SPACE_WIDTH_M
+from gslbench.datasets.errors import InputError
+from gslbench.datasets.simulator.spec import DatasetSpec
+
+TEST_FURNITURE = ("none", "drawn")
+#: [dataset] keys of this spec; the simulation keys go to DatasetSpec
+BUILDING_KEYS = ("buildings", "select", "doors", "test_furniture", "min_room_area_m2", "problem_space_m")
+SIMULATION_KEYS = (
+    "train_per_room", "test_per_room", "train_corruption", "test_corruption", "start_heading_error_deg",
+    "sonar", "exploration", "seed",
+)
+
+
+@dataclass(frozen=True)
+class BuildingsSpec:
+    """Everything that determines one building dataset.
+
+    Attributes
+    ----------
+    buildings : str
+        A folder of building folders, or one building folder (resolved path).
+    select : tuple of str
+        Building folder names, in class order; empty = every building, by name.
+    doors : {"closed", "open"}
+        Closed: the sonar sees the room outlines of ``rooms.png``; open: the occupancy map,
+        through doorways (:mod:`gslbench.datasets.buildings.simulate`).
+    test_furniture : {"none", "drawn"}
+        ``"drawn"``: test sets are simulated with ``furnished.png``'s furniture, training sets
+        never see it (the paper's §5.3 question on real furniture).
+    min_room_area_m2 : float
+        Smaller near-white regions are not rooms.
+    problem_space_m : tuple of float
+        Rooms wider or longer than this are left out and listed (paper §4: 16 m x 12.7 m).
+    simulation : DatasetSpec
+        Sets per room, corruption, sonar, exploration, start heading error and seed.
+    """
+
+    buildings: str
+    select: tuple[str, ...] = ()
+    doors: str = "closed"
+    test_furniture: str = "none"
+    min_room_area_m2: float = MIN_ROOM_AREA_M2
+    problem_space_m: tuple[float, float] = (SPACE_WIDTH_M, SPACE_HEIGHT_M)
+    simulation: DatasetSpec = field(default_factory=DatasetSpec)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able data; the folder path is left out (buildings enter :meth:`key` by content)."""
+        sim = self.simulation.to_dict()
+        for unused in ("rooms", "test_furniture_shift_m", "test_furniture_remove"):
+            sim.pop(unused)
+        return {
+            "source": "buildings", "select": list(self.select), "doors": self.doors, "test_furniture": self.test_furniture,
+            "min_room_area_m2": self.min_room_area_m2, "problem_space_m": list(self.problem_space_m), "simulation": sim,
+        }
+
+    def canonical_json(self) -> str:
+        """Order-independent JSON text of the spec."""
+        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+
+    def load(self) -> list[Building]:
+        """The selected buildings, loaded (class order)."""
+        return [load_building(f, self.min_room_area_m2, self.problem_space_m) for f in building_folders(self.buildings, self.select)]
+
+    def key(self, buildings: list[Building] | None = None) -> str:
+        """16 hex digits of the canonical JSON and of the buildings' names and file contents."""
+        text = self.canonical_json() + "".join(f"{b.name}:{b.digest};" for b in (buildings or self.load()))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def replace(self, **changes: Any) -> "BuildingsSpec":
+        """A copy with some fields changed."""
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def from_mapping(cls, table: Mapping[str, Any], where: str = "[dataset]") -> "BuildingsSpec":
+        """Build and validate a spec from a ``[dataset]`` table (``source`` and ``seeds`` ignored).
+
+        ``buildings`` must already be a resolved path.
+
+        Raises
+        ------
+        InputError
+            One line naming ``where``, the key and the allowed values.
+        """
+        table = {k: v for k, v in table.items() if k not in ("source", "seeds", "per_building")}
+        unknown = sorted(set(table) - set(BUILDING_KEYS) - set(SIMULATION_KEYS))
+        if unknown:
+            raise InputError(f"{where}: unknown key {unknown[0]!r} for source = \"buildings\"; allowed keys: "
+                             f"{', '.join(sorted((*BUILDING_KEYS, *SIMULATION_KEYS, 'per_building', 'seeds', 'source')))}")
+        if "buildings" not in table or not isinstance(table["buildings"], str) or not table["buildings"]:
+            raise InputError(f"{where}.buildings: missing; give a folder of building folders (ROS map layout) or one building folder")
+        select = table.get("select", [])
+        if not isinstance(select, list) or not all(isinstance(s, str) and s for s in select) or len(set(select)) != len(select):
+            raise InputError(f"{where}.select = {select!r}: must be a list of distinct building folder names")
+        doors = table.get("doors", "closed")
+        if doors not in DOORS:
+            raise InputError(f"{where}.doors = {doors!r}: must be one of {', '.join(repr(d) for d in DOORS)}")
+        furniture = table.get("test_furniture", "none")
+        if furniture not in TEST_FURNITURE:
+            raise InputError(f"{where}.test_furniture = {furniture!r}: must be one of {', '.join(repr(f) for f in TEST_FURNITURE)}")
+        area = table.get("min_room_area_m2", MIN_ROOM_AREA_M2)
+        if isinstance(area, bool) or not isinstance(area, (int, float)) or not 0 < area <= SPACE_WIDTH_M * SPACE_HEIGHT_M:
+            raise InputError(f"{where}.min_room_area_m2 = {area!r}: must be a number in (0, {SPACE_WIDTH_M * SPACE_HEIGHT_M:g}]")
+        space = table.get("problem_space_m", [SPACE_WIDTH_M, SPACE_HEIGHT_M])
+        if (
+            not isinstance(space, list) or len(space) != 2
+            or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v <= 100 for v in space)
+        ):
+            raise InputError(f"{where}.problem_space_m = {space!r}: must be [width, height] in metres, each in (0, 100]")
+        simulation = DatasetSpec.from_mapping({k: v for k, v in table.items() if k in SIMULATION_KEYS}, where)
+        return cls(table["buildings"], tuple(select), doors, furniture, float(area), (float(space[0]), float(space[1])), simulation)
