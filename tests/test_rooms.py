@@ -59,16 +59,16 @@ def test_obstacles_optional():
     (json.dumps({"name": "x"}), "boundary", "missing required field"),
     (json.dumps(dict(GOOD, obstacle=[])), "obstacle", "unknown field"),
     (json.dumps(dict(GOOD, boundary=[[0, 0], [4, 4], [4, 0], [0, 4]])), "boundary", "self-intersecting at (2, 2)"),
-    (json.dumps(dict(GOOD, obstacles=[[[8, 1], [11, 1], [11, 2], [8, 2]]])), "obstacles[0][1]", "lies outside the boundary"),
-    (json.dumps(dict(GOOD, obstacles=[[[0, 1], [1, 1], [1, 2], [0, 2]]])), "obstacles[0]", "touches or crosses the boundary"),
+    (json.dumps(dict(GOOD, obstacles=[[[10, 1], [11, 1], [11, 2], [10, 2]]])), "obstacles[0]", "lies outside the boundary"),
+    (json.dumps(dict(GOOD, obstacles=[[[9.5, 1], [11, 1], [11, 2], [9.5, 2]]])), "obstacles[0]", "no area inside the room"),
+    (json.dumps(dict(GOOD, obstacles=[[[-1, -1], [11, -1], [11, 8], [-1, 8]]])), "obstacles", "cover the whole room"),
+    (json.dumps(dict(GOOD, obstacles=[[[1, 1], [3, 3], [3, 1], [1, 3]]])), "obstacles[0]", "self-intersecting"),
     (json.dumps(dict(GOOD, boundary=[[0, 0], [17, 0], [17, 5], [0, 5]])), "boundary", "larger than the 16 m x 12.7 m"),
     (json.dumps(dict(GOOD, boundary=[[0, 0], [5, 0], [5, 13], [0, 13]], obstacles=[])), "boundary", "5 m x 13 m"),
     (json.dumps(dict(GOOD, boundary=[[0, 0], [1, 0], [2, 0]])), "boundary", "zero area"),
     (json.dumps(dict(GOOD, boundary=[[0, 0], ["a", 0], [2, 2]])), "boundary[1]", "finite numbers"),
     (json.dumps(dict(GOOD, boundary=[[0, 0], [3, 0]])), "boundary", "at least 3"),
     (json.dumps(dict(GOOD, boundary=[[0, 0], [3, 0], [3, 0], [0, 3]])), "boundary[1]", "repeated vertex"),
-    (json.dumps(dict(GOOD, obstacles=[GOOD["obstacles"][0], [[2, 1.5], [3, 1.5], [3, 3], [2, 3]]])), "obstacles[1]", "overlaps obstacles[0]"),
-    (json.dumps(dict(GOOD, obstacles=[[[1, 1], [5, 1], [5, 5], [1, 5]], [[2, 2], [3, 2], [3, 3], [2, 3]]])), "obstacles[1]", "inside the other"),
     ('[1, 2]', "top level", "JSON object"),
 ])
 def test_each_bad_file_gets_its_own_clear_error(tmp_path, text, field, reason):
@@ -126,3 +126,48 @@ def test_editing_a_room_file_changes_the_dataset_key(tmp_path):
     room["obstacles"] = [[[1, 1], [2, 1], [2, 2], [1, 2]]]
     (tmp_path / "box.json").write_text(json.dumps(room))
     assert spec.key() != before
+
+
+def _free_area(room) -> float:
+    """Even-odd area of the walls: outer rings and holes are oriented oppositely."""
+    from gslbench.datasets.simulator.geometry import signed_area
+
+    return abs(sum(signed_area(r) for r in room.walls))
+
+
+@pytest.mark.parametrize("obstacles, free_area, n_walls", [
+    # an L-shaped desk of two touching rectangles: one outline
+    ([[[1, 1], [3, 1], [3, 2], [1, 2]], [[1, 2], [2, 2], [2, 4], [1, 4]]], 9.5 * 7.2 - 2 - 2, 2),
+    # a cupboard against the west wall: the wall gets a notch, no separate obstacle
+    ([[[0, 1], [1, 1], [1, 2], [0, 2]]], 9.5 * 7.2 - 1, 1),
+    # a cupboard drawn across the wall line: clipped to the room
+    ([[[-0.5, 1], [1, 1], [1, 2], [-0.5, 2]]], 9.5 * 7.2 - 1, 1),
+    # overlapping boxes and one inside another: their union
+    ([[[1, 1], [5, 1], [5, 5], [1, 5]], [[2, 2], [3, 2], [3, 3], [2, 3]], [[4, 4], [6, 4], [6, 6], [4, 6]]], 9.5 * 7.2 - 16 - 3, 2),
+])
+def test_obstacles_may_touch_and_overlap_like_real_furniture(obstacles, free_area, n_walls):
+    room = parse_room(json.dumps(dict(GOOD, obstacles=obstacles)), "real.json")
+    assert len(room.obstacles) == len(obstacles)  # as written
+    assert len(room.walls) == n_walls  # what the sonar and the planner see
+    assert _free_area(room) == pytest.approx(free_area)
+
+
+def test_touching_furniture_is_simulated_as_its_union():
+    from gslbench.datasets.simulator.generate import RoomModel, simulate_run
+    from gslbench.datasets.simulator.corruption import stream_keys
+    from gslbench.datasets.simulator.geometry import points_in_polygon
+    from gslbench.datasets.simulator.spec import DatasetSpec
+
+    desk = [[[1, 1], [3, 1], [3, 2], [1, 2]], [[1, 2], [2, 2], [2, 4], [1, 4]]]
+    room = parse_room(json.dumps(dict(GOOD, obstacles=desk)), "desk.json")
+    spec = DatasetSpec()
+    run = simulate_run(RoomModel(room, 0.25), stream_keys(0, 0, 0, 0), spec.train_corruption, spec)
+    for o in room.obstacles:  # the robot never enters the desk, nothing echoes from inside it
+        assert not points_in_polygon(run.poses_true[:, :2], np.array(o, dtype=float)).any()
+        inner = points_in_polygon(run.points_true, np.array(o, dtype=float))
+        assert inner.mean() < 0.01
+
+
+def test_builtin_rooms_keep_their_polygons_as_written():
+    for room in load_rooms("builtin"):
+        assert room.walls == ()  # strictly inside and apart: the datasets stay bit-identical

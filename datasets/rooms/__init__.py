@@ -1,8 +1,15 @@
 """Room files (DESIGN.md "Room file"): loading, validation and the built-in room set.
 
 A room is a simple polygon of walls (``boundary``) and simple polygons of furniture or
-pillars (``obstacles``) inside it, in metres, fitting the paper's 16 m x 12.7 m problem space
-(§4). A folder of room files is a room set; the classes are its rooms in file-name order.
+pillars (``obstacles``), in metres, fitting the paper's 16 m x 12.7 m problem space (§4). A
+folder of room files is a room set; the classes are its rooms in file-name order.
+
+Obstacles may touch or overlap one another and the walls, as furniture does in real rooms (an
+L-shaped desk of two rectangles, a cupboard against a wall): the free space is then the
+boundary minus the union of the obstacles (shapely), and the walls the sonar and the planner
+see are that free space's outlines (:attr:`Room.walls`). A room whose obstacles all lie
+strictly inside and apart keeps its polygons as written. Still refused: a self-intersecting
+polygon, and an obstacle with no area inside the room.
 """
 
 from __future__ import annotations
@@ -15,10 +22,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
+from shapely.geometry import Polygon
 
 from gslbench.datasets.characters import SPACE_HEIGHT_M, SPACE_WIDTH_M
 from gslbench.datasets.errors import InputError
-from gslbench.datasets.simulator.geometry import points_in_polygon, polygon_edges, segment_intersections, self_intersection, signed_area
+from gslbench.datasets.simulator.geometry import polygon_edges, self_intersection, signed_area
 
 #: keys a room file may have; ``description`` is free text
 _REQUIRED = ("name", "boundary")
@@ -39,6 +48,10 @@ class Room:
     source : str
         Where the room came from (file path or ``builtin:<file>``), for messages.
     description : str
+    walls : tuple of ndarray of shape (k_i, 2)
+        The outlines of the free space (boundary minus the union of the obstacles) when some
+        obstacles touch or overlap each other or the walls; empty when they are all strictly
+        inside and apart (then the walls are the boundary and the obstacles as written).
     """
 
     name: str
@@ -46,10 +59,11 @@ class Room:
     obstacles: tuple[np.ndarray, ...] = ()
     source: str = ""
     description: str = field(default="", compare=False)
+    walls: tuple[np.ndarray, ...] = field(default=(), compare=False)
 
     def polygons(self) -> list[np.ndarray]:
-        """Boundary first, then each obstacle."""
-        return [self.boundary, *self.obstacles]
+        """The outlines that echo and bound the robot: boundary first, then each obstacle (or :attr:`walls`)."""
+        return list(self.walls) if self.walls else [self.boundary, *self.obstacles]
 
     def segments(self) -> np.ndarray:
         """Every wall and obstacle edge, shape (n_segments, 4): ``x0, y0, x1, y1``."""
@@ -61,7 +75,29 @@ class Room:
 
     def with_obstacles(self, obstacles: list[np.ndarray]) -> "Room":
         """The same walls with other furniture (used for test-time furniture changes)."""
-        return Room(self.name, self.boundary, tuple(obstacles), self.source, self.description)
+        return Room(self.name, self.boundary, tuple(obstacles), self.source, self.description, free_space_walls(self.boundary, obstacles))
+
+
+def free_space_walls(boundary: np.ndarray, obstacles: list[np.ndarray] | tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+    """The outlines of boundary minus the union of the obstacles; ``()`` if they are all strictly inside and apart.
+
+    Each outline is returned without its repeated closing vertex.
+    """
+    room = Polygon(boundary)
+    shapes = [Polygon(o) for o in obstacles]
+    apart = all(room.contains_properly(o) for o in shapes) and not any(
+        a.intersects(b) for i, a in enumerate(shapes) for b in shapes[i + 1 :]
+    )
+    if apart:
+        return ()
+    free = shapely.normalize(room.difference(shapely.union_all(shapes)))
+    rings = []
+    for part in getattr(free, "geoms", [free]):
+        if part.is_empty or part.area == 0:
+            continue
+        for ring in (part.exterior, *part.interiors):
+            rings.append(np.asarray(ring.coords, dtype=np.float64)[:-1])
+    return tuple(rings)
 
 
 # ---------------------------------------------------------------------------- loading
@@ -183,12 +219,15 @@ def parse_room(text: str, source: str) -> Room:
         raise InputError(f"{source}: obstacles: must be a list of polygons")
     obstacles = [_polygon(o, source, f"obstacles[{i}]") for i, o in enumerate(raw_obstacles)]
     _check_size(boundary, source)
+    room = Polygon(boundary)
     for i, obstacle in enumerate(obstacles):
-        _check_inside(obstacle, boundary, source, f"obstacles[{i}]", "the boundary")
-    for i, a in enumerate(obstacles):
-        for j in range(i + 1, len(obstacles)):
-            _check_disjoint(a, obstacles[j], source, i, j)
-    return Room(name, boundary, tuple(obstacles), source, description)
+        if room.intersection(Polygon(obstacle)).area <= 1e-9:
+            raise InputError(
+                f"{source}: obstacles[{i}]: lies outside the boundary (no area inside the room); move it inside or remove it"
+            )
+    if obstacles and room.difference(shapely.union_all([Polygon(o) for o in obstacles])).area <= 1e-9:
+        raise InputError(f"{source}: obstacles: they cover the whole room; leave free floor for the robot")
+    return Room(name, boundary, tuple(obstacles), source, description, free_space_walls(boundary, obstacles))
 
 
 def _polygon(value: Any, source: str, where: str) -> np.ndarray:
@@ -225,29 +264,3 @@ def _check_size(boundary: np.ndarray, source: str) -> None:
             f"{source}: boundary: room is {w:.3g} m x {h:.3g} m, larger than the "
             f"{SPACE_WIDTH_M:g} m x {SPACE_HEIGHT_M:g} m problem space (paper §4); shrink it"
         )
-
-
-def _check_inside(inner: np.ndarray, outer: np.ndarray, source: str, where: str, what: str) -> None:
-    outside = ~points_in_polygon(inner, outer)
-    if np.any(outside):
-        k = int(np.argmax(outside))
-        raise InputError(f"{source}: {where}[{k}]: vertex ({inner[k, 0]:g}, {inner[k, 1]:g}) lies outside {what}; move it inside")
-    hit, point = segment_intersections(polygon_edges(inner), polygon_edges(outer))
-    if np.any(hit):
-        i, j = np.argwhere(hit)[0]
-        raise InputError(
-            f"{source}: {where}: polygon touches or crosses {what} at ({point[i, j, 0]:.3g}, {point[i, j, 1]:.3g}); "
-            "keep obstacles strictly inside"
-        )
-
-
-def _check_disjoint(a: np.ndarray, b: np.ndarray, source: str, i: int, j: int) -> None:
-    hit, point = segment_intersections(polygon_edges(a), polygon_edges(b))
-    if np.any(hit):
-        k, m = np.argwhere(hit)[0]
-        raise InputError(
-            f"{source}: obstacles[{j}]: touches or overlaps obstacles[{i}] at ({point[k, m, 0]:.3g}, {point[k, m, 1]:.3g}); "
-            "merge them into one polygon or move them apart"
-        )
-    if points_in_polygon(a[:1], b)[0] or points_in_polygon(b[:1], a)[0]:
-        raise InputError(f"{source}: obstacles[{j}]: one of obstacles[{i}] and obstacles[{j}] lies inside the other; remove one")
