@@ -148,3 +148,21 @@ def test_building_folders_select_and_refusals(tmp_path):
         building_folders(tmp_path / "nope")
     with pytest.raises(InputError, match="no building folder"):
         building_folders(tmp_path / "notes")
+
+
+def test_lookalike_rooms_match_after_a_rigid_motion(tmp_path):
+    from gslbench.datasets.buildings.lookalikes import lookalike_groups, lookalike_pairs
+
+    def box(w_m: float, h_m: float) -> np.ndarray:
+        img = np.full((px(h_m) + 4, px(w_m) + 4), WALL, dtype=np.uint8)
+        img[2:-2, 2:-2] = FLOOR
+        return np.pad(img, ((0, px(7.0) - img.shape[0]), (0, 0)), constant_values=OUTSIDE)
+
+    # 6 x 5, 5 x 6 (the same room turned 90 degrees), 6 x 5.1 (10 cm longer), 6 x 4 (not alike)
+    img = np.hstack([box(6, 5), box(5, 6), box(6, 5.1), box(6, 4)])
+    b = load_building(write_building(tmp_path, img))
+    pairs = lookalike_pairs(b)
+    assert {(a.number, c.number) for a, c, _ in pairs} == {(1, 2), (1, 3), (2, 3)}
+    assert all(d <= 0.10 for *_, d in pairs)
+    assert [[r.number for r in g] for g in lookalike_groups(pairs)] == [[1, 2, 3]]
+    assert lookalike_pairs(b, tolerance_m=0.05) and len(lookalike_pairs(b, tolerance_m=0.05)) == 1

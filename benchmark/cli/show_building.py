@@ -1,0 +1,129 @@
+"""``gslbench show BUILDING[:ROOM]``: a building with its rooms numbered, or one room's runs.
+
+The room figure is the polygon rooms' figure (paper figures 1-4) on a building map: the walls
+the sonar sees, true and dead-reckoned trajectories, mapped points and the 29 x 29 character,
+without corruption and at the test corruption, from the same random streams.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from gslbench.datasets.buildings.building import Building, BuildingRoom
+from gslbench.datasets.buildings.generate import classes
+from gslbench.datasets.buildings.simulate import BuildingRoomModel
+from gslbench.datasets.buildings.spec import BuildingsSpec
+from gslbench.datasets.characters import IMAGE_SHAPE, SPACE_HEIGHT_M, SPACE_WIDTH_M, room_character
+from gslbench.datasets.simulator.corruption import stream_keys
+from gslbench.datasets.simulator.generate import SPLIT_IDS, simulate_run
+from gslbench.datasets.simulator.spec import Corruption
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def room_centre(building: Building, room: BuildingRoom) -> np.ndarray:
+    """World x, y of the room's floor pixel nearest to its centroid (a label spot inside the room)."""
+    rows, cols = np.nonzero(building.labels[room.rows, room.cols] == room.label)
+    xy = building.map.to_world(rows + room.rows.start, cols + room.cols.start)
+    k = np.argmin(np.hypot(*(xy - xy.mean(0)).T))
+    return xy[k]
+
+
+def draw_building_map(ax, building: Building, numbers: bool = True) -> None:
+    """The occupancy map in grey, kept rooms tinted and numbered, left-out rooms hatched red."""
+    occ = building.map
+    h, w = occ.shape
+    x0, y0 = occ.origin
+    extent = (x0, x0 + w * occ.resolution, y0, y0 + h * occ.resolution)
+    ax.imshow(occ.brightness(occ.image), cmap="Greys_r", vmin=0, vmax=255, extent=extent, interpolation="nearest")
+    tint = np.zeros((h, w, 4))
+    palette = np.array([[0.12, 0.47, 0.71], [1.0, 0.5, 0.05], [0.17, 0.63, 0.17], [0.58, 0.4, 0.74], [0.55, 0.34, 0.29]])
+    for k, room in enumerate(building.rooms):
+        tint[building.labels == room.label] = [*palette[k % len(palette)], 0.35]
+    for room in building.left_out:
+        tint[building.labels == room.label] = [0.85, 0.1, 0.1, 0.35]
+    ax.imshow(tint, extent=extent, interpolation="nearest")
+    if numbers:
+        for room in (*building.rooms, *building.left_out):
+            x, y = room_centre(building, room)
+            left = room in building.left_out
+            ax.text(x, y, f"{room.number}" + (" (left out)" if left else ""), ha="center", va="center", fontsize=7,
+                    color="darkred" if left else "black", weight="bold")
+    ax.set_xlabel("x (m, east)")
+    ax.set_ylabel("y (m, north)")
+
+
+def draw_building_figure(building: Building, out: Path | None) -> Path:
+    """The whole building with its rooms numbered; returns the PNG written (``BUILDING.png`` by default)."""
+    plt = _pyplot()
+    h, w = building.map.shape
+    fig, ax = plt.subplots(figsize=(min(16, 3 + w / 90), min(14, 2 + h / 90)))
+    draw_building_map(ax, building)
+    ax.set_title(f"{building.name}: {len(building.rooms)} rooms"
+                 + (f", {len(building.left_out)} left out (larger than the problem space)" if building.left_out else ""))
+    fig.tight_layout()
+    path = Path(out) if out is not None else Path(f"{building.name}.png")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def draw_building_room_figure(spec: BuildingsSpec, building: Building, room: BuildingRoom, out: Path | None) -> Path:
+    """One room's test-style run without and with the spec's test corruption (module docstring)."""
+    from gslbench.benchmark.cli.show_figure import to_true_frame
+
+    plt = _pyplot()
+    sim = spec.simulation
+    index = next(i for i, (_, r) in enumerate(classes([building])) if r is room)
+    furnished = spec.test_furniture == "drawn"
+    model = BuildingRoomModel(building, room, sim.exploration.robot_radius_m, spec.doors, furnished, sim.sonar.max_range)
+    keys = stream_keys(sim.seed, SPLIT_IDS["test"], index, 0)
+    segs = model.geometry.segs
+    x0, y0 = building.map.to_world(np.array([room.rows.stop]), np.array([room.cols.start - 1]))[0]
+    x1, y1 = building.map.to_world(np.array([room.rows.start - 1]), np.array([room.cols.stop]))[0]
+    pad = 1.0 if spec.doors == "closed" else 3.0
+    fig, axes = plt.subplots(2, 2, figsize=(11, 9.5), gridspec_kw={"width_ratios": [1.25, 1]})
+    for row, (label, corruption) in enumerate([("no corruption", Corruption()), ("test corruption", sim.test_corruption)]):
+        run = simulate_run(model, keys, corruption, sim)
+        ax = axes[row, 0]
+        ax.plot(segs[:, [0, 2]].T, segs[:, [1, 3]].T, color="black", lw=1.0, zorder=1)
+        pts = to_true_frame(run, run.points)
+        ax.scatter(*pts.T, s=2, color="tab:blue", alpha=0.5, lw=0, label="mapped points", zorder=2)
+        ax.plot(*run.poses_true[:, :2].T, color="tab:green", lw=1.2, label="true trajectory", zorder=3)
+        ax.plot(*to_true_frame(run, run.poses_dr[:, :2]).T, color="tab:red", lw=1.2, ls="--", label="dead reckoning", zorder=3)
+        ax.plot(*run.poses_true[0, :2], "o", color="black", ms=5, zorder=4, label="start")
+        ax.plot(*run.poses_true[run.sw_firing, :2], "v", color="tab:purple", ms=7, zorder=4, label="south-west leg end")
+        ax.set_xlim(x0 - pad, x1 + pad)
+        ax.set_ylim(y0 - pad, y1 + pad)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m, east)")
+        ax.set_ylabel("y (m, north)")
+        c = f"C_s = {corruption.sonar:g}, C_r = {corruption.rotation_deg:g}°, C_t = {corruption.translation:g}"
+        ax.set_title(f"{label}: {c}\n{len(run.points)} points, {len(run.poses_true)} firings", fontsize=10)
+        if row == 0:
+            ax.legend(loc="upper right", fontsize=7, framealpha=0.9, markerscale=2)
+        image, dropped = room_character(run.points)
+        ax = axes[row, 1]
+        ax.imshow(image, origin="lower", cmap="Greys", extent=(0, SPACE_WIDTH_M, 0, SPACE_HEIGHT_M), interpolation="nearest")
+        ax.set_xticks(np.linspace(0, SPACE_WIDTH_M, IMAGE_SHAPE[1] + 1), minor=True)
+        ax.set_yticks(np.linspace(0, SPACE_HEIGHT_M, IMAGE_SHAPE[0] + 1), minor=True)
+        ax.grid(which="minor", color="0.85", lw=0.4)
+        ax.set_title(f"29 x 29 character (gross shifted): {int(image.sum())} pixels lit, {dropped} dropped", fontsize=10)
+    fig.suptitle(f"{room.name} ({room.size_m[0]:.1f} m x {room.size_m[1]:.1f} m, doors {spec.doors}, "
+                 f"test furniture {spec.test_furniture}, seed {sim.seed})")
+    fig.tight_layout()
+    path = Path(out) if out is not None else Path(f"{room.name.replace('/', '-')}.png")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
