@@ -4,7 +4,8 @@ Prints, for every built-in room, exact rays per second (every cone sub-ray and e
 line-of-sight ray) and beams per second of the compiled kernel on one core; the same rays
 cast by a plain batched numpy ray x segment caster on the largest room (the ratio is the
 point); the numba compile cost (in a subprocess with an empty cache) and the cached load;
-and the time to generate the paper's 340 data sets, warm.
+and the time to generate the paper's 340 data sets, warm; then the same kernel on the real
+building maps (:mod:`gslbench.benchmark.perf.buildings`).
 """
 
 from __future__ import annotations
@@ -127,3 +128,7 @@ def main() -> None:
     wall = time.perf_counter() - wall
     print(f"the paper's {ds.n_sets} data sets ({spec.train_per_room}/{spec.test_per_room} per room, "
           f"{len(ds.poses_true)} firings, {len(ds.points)} points), warm: {cpu:.2f} s CPU, {wall:.2f} s wall")
+
+    from gslbench.benchmark.perf.buildings import print_building_figures
+
+    print_building_figures(spec)
