@@ -1,0 +1,237 @@
+"""The ``buildings`` data source: room characters simulated on real floor maps (issue 13).
+
+``[dataset]`` keys (besides ``source = "buildings"``, ``seed``/``seeds``):
+
+* ``buildings = PATH``: a folder of building folders, or one building folder (relative to the
+  config file, like ``rooms``); ``select = [...]`` picks buildings by folder name;
+* ``per_building = true`` (default): one classification per building, whose classes are its
+  rooms ``building/room-NN``; ``false`` pools every selected building into one;
+* ``doors = "closed" | "open"``, or a list of both (one dataset per value);
+* ``test_furniture = "none" | "drawn"``, or a list of both (one dataset each; training never sees
+  the furniture either way); the robustness axis ``furniture_drawn = [1]`` re-tests a trained
+  model on furnished test sets instead;
+* ``min_room_area_m2``, ``problem_space_m`` (:mod:`.building`), and the room simulator's
+  keys: ``train_per_room``, ``test_per_room``, ``train_corruption``, ``test_corruption``,
+  ``start_heading_error_deg``, ``sonar``, ``exploration``.
+
+One source instance is one dataset at one seed; :meth:`BuildingsSource.parts` splits a
+configured source into its datasets (per building, door setting and test furniture).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import OrderedDict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar, Mapping
+
+import numpy as np
+
+from gslbench.datasets.buildings.building import building_folders
+from gslbench.datasets.buildings.simulate import DOORS
+from gslbench.datasets.buildings.spec import BUILDING_KEYS, SIMULATION_KEYS, TEST_FURNITURE, BuildingsSpec
+from gslbench.datasets.dataset import Dataset
+from gslbench.datasets.errors import InputError
+from gslbench.datasets.simulator.spec import SONAR_FAULTS
+
+#: robustness axes of this source (corruption axes change the test corruption)
+CORRUPTION = ("sonar", "rotation_deg", "translation")
+AXES = (*CORRUPTION, "start_heading_error_deg", "furniture_drawn", *SONAR_FAULTS)
+
+_memo: OrderedDict[str, Dataset] = OrderedDict()
+_keys: dict[str, str] = {}
+
+
+@dataclass(frozen=True)
+class BuildingsSource:
+    """Simulated runs in the rooms of real buildings (module docstring).
+
+    Attributes
+    ----------
+    spec : BuildingsSpec
+        One dataset (for a configured source before :meth:`parts`: its first door setting).
+    per_building : bool
+    doors : tuple of str
+        The door settings of the configured source (one dataset each).
+    furniture : tuple of str
+        Its test furniture settings (one dataset each).
+    """
+
+    name: ClassVar[str] = "buildings"
+    keys: ClassVar[tuple[str, ...]] = (*BUILDING_KEYS, "per_building", *[k for k in SIMULATION_KEYS if k != "seed"])
+    axes: ClassVar[tuple[str, ...]] = AXES
+    columns: ClassVar[dict[str, str]] = {
+        "building": "TEXT", "doors": "TEXT", "test_furniture": "TEXT",
+        "train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL",
+    }
+    class_noun: ClassVar[str] = "room"
+    gallery_title: ClassVar[str | None] = None
+    given_images: ClassVar[bool] = False
+
+    spec: BuildingsSpec
+    per_building: bool = True
+    doors: tuple[str, ...] = ("closed",)
+    furniture: tuple[str, ...] = ("none",)
+
+    # ------------------------------------------------------------------ config
+    @classmethod
+    def from_table(cls, table: Mapping[str, Any], config_dir: Path, where: str) -> "BuildingsSource":
+        """Validate the keys; ``buildings`` is resolved against ``config_dir`` and must exist."""
+        table = dict(table)
+        raw = table.get("buildings")
+        if not isinstance(raw, str) or not raw:
+            raise InputError(f"{where}.buildings: missing; give a folder of building folders (map.yaml, rooms.png) or one building folder")
+        folder = Path(raw).expanduser()
+        if not folder.is_absolute():
+            folder = (config_dir / folder).resolve()
+        if not folder.is_dir():
+            raise InputError(f"{where}.buildings = {raw!r}: no such folder ({folder}); give a folder of building folders "
+                             "(relative to the config file), e.g. the shared maps in ../shared/buildings")
+        table["buildings"] = str(folder)
+        per_building = table.pop("per_building", True)
+        if not isinstance(per_building, bool):
+            raise InputError(f"{where}.per_building = {per_building!r}: must be true or false")
+        doors = table.get("doors", "closed")
+        doors_list = doors if isinstance(doors, list) else [doors]
+        if not doors_list or len(set(map(str, doors_list))) != len(doors_list) or any(d not in DOORS for d in doors_list):
+            raise InputError(f"{where}.doors = {doors!r}: must be \"closed\", \"open\" or a list of both")
+        table["doors"] = doors_list[0]
+        furniture = table.get("test_furniture", "none")
+        furniture_list = furniture if isinstance(furniture, list) else [furniture]
+        if not furniture_list or len(set(map(str, furniture_list))) != len(furniture_list) or any(
+            f not in TEST_FURNITURE for f in furniture_list
+        ):
+            raise InputError(f"{where}.test_furniture = {furniture!r}: must be \"none\", \"drawn\" or a list of both")
+        table["test_furniture"] = furniture_list[0]
+        spec = BuildingsSpec.from_mapping(table, where)
+        try:
+            building_folders(spec.buildings, spec.select)
+        except InputError as exc:
+            raise InputError(f"{where}.{exc}") from None
+        return cls(spec, per_building, tuple(doors_list), tuple(furniture_list))
+
+    @property
+    def seed(self) -> int:
+        """The dataset seed."""
+        return self.spec.simulation.seed
+
+    def with_seed(self, seed: int) -> "BuildingsSource":
+        """The same source at another seed."""
+        return dataclasses.replace(self, spec=self.spec.replace(simulation=self.spec.simulation.replace(seed=seed)))
+
+    def parts(self) -> list["BuildingsSource"]:
+        """One source per dataset: per door setting and test furniture, and per building when ``per_building``."""
+        names = [p.name for p in building_folders(self.spec.buildings, self.spec.select)]
+        groups = [(n,) for n in names] if self.per_building else [tuple(names)]
+        return [
+            dataclasses.replace(self, spec=self.spec.replace(select=group, doors=doors, test_furniture=furniture),
+                                doors=(doors,), furniture=(furniture,))
+            for doors in self.doors for furniture in self.furniture for group in groups
+        ]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``[dataset]`` keys (seed left out)."""
+        sim = {k: v for k, v in self.spec.simulation.to_dict().items() if k in SIMULATION_KEYS and k != "seed"}
+        return {
+            "buildings": self.spec.buildings, "select": list(self.spec.select), "per_building": self.per_building,
+            "doors": list(self.doors) if len(self.doors) > 1 else self.doors[0],
+            "test_furniture": list(self.furniture) if len(self.furniture) > 1 else self.furniture[0],
+            "min_room_area_m2": self.spec.min_room_area_m2, "problem_space_m": list(self.spec.problem_space_m), **sim,
+        }
+
+    # ------------------------------------------------------------------ identity
+    def data_key(self) -> str:
+        """The spec's key: its canonical JSON and the building files' contents (memoized)."""
+        text = self.spec.canonical_json() + self.spec.buildings
+        if text not in _keys:
+            _keys[text] = self.spec.key()
+        return _keys[text]
+
+    def cell_payload(self) -> dict[str, Any]:
+        """The spec (without its folder path) and the buildings' content key."""
+        return {"dataset": self.spec.to_dict(), "buildings": self.data_key()}
+
+    # ------------------------------------------------------------------ data
+    def load(self, cache_dir: Path | None = None, keep: int = 1) -> Dataset:
+        """This dataset from the cache (generated if absent), memoized per process, truth dropped."""
+        from gslbench.datasets.buildings.generate import load_or_generate_buildings
+
+        key = self.data_key()
+        if key in _memo:
+            _memo.move_to_end(key)
+            return _memo[key]
+        folder = Path(cache_dir) if cache_dir is not None and Path(cache_dir).is_dir() else None
+        data = load_or_generate_buildings(self.spec, folder)
+        data = dataclasses.replace(data, points_true=None, poses_true=np.empty((0, 3)))
+        _memo[key] = data
+        while len(_memo) > keep:
+            _memo.popitem(last=False)
+        return data
+
+    def needs_generating(self, cache_dir: Path) -> bool:
+        """Whether ``cache_dir`` lacks this dataset's npz."""
+        return not (Path(cache_dir) / f"{self.data_key()}.npz").exists()
+
+    def generate_into(self, cache_dir: Path) -> None:
+        """Generate this dataset into ``cache_dir``."""
+        from gslbench.datasets.buildings.generate import load_or_generate_buildings
+
+        load_or_generate_buildings(self.spec, Path(cache_dir))
+
+    def at_condition(self, changes: Mapping[str, float]) -> "BuildingsSource":
+        """Test sets only, with the axes changed; ``self`` when nothing changes."""
+        sim = self.spec.simulation
+        corruption = dataclasses.replace(sim.test_corruption, **{a: v for a, v in changes.items() if a in CORRUPTION})
+        sonar = dataclasses.replace(sim.sonar, **{a: v for a, v in changes.items() if a in SONAR_FAULTS})
+        heading = changes.get("start_heading_error_deg", sim.start_heading_error_deg)
+        furniture = self.spec.test_furniture
+        if "furniture_drawn" in changes:
+            furniture = "drawn" if changes["furniture_drawn"] >= 0.5 else "none"
+        test_only = self.spec.replace(
+            test_furniture=furniture,
+            simulation=sim.replace(train_per_room=0, test_corruption=corruption, sonar=sonar, start_heading_error_deg=heading),
+        )
+        if test_only == self.spec.replace(simulation=sim.replace(train_per_room=0)):
+            return self
+        return dataclasses.replace(self, spec=test_only)
+
+    def row_values(self) -> dict[str, Any]:
+        """Building(s), doors, test furniture, corruption and the other axes' values."""
+        sim = self.spec.simulation
+        train, test = sim.train_corruption, sim.test_corruption
+        return {
+            "building": "+".join(self.spec.select), "doors": self.spec.doors, "test_furniture": self.spec.test_furniture,
+            "train_sonar": train.sonar, "train_rotation_deg": train.rotation_deg, "train_translation": train.translation,
+            "test_sonar": test.sonar, "test_rotation_deg": test.rotation_deg, "test_translation": test.translation,
+            "start_heading_error_deg": sim.start_heading_error_deg,
+            "furniture_drawn": 1.0 if self.spec.test_furniture == "drawn" else 0.0,
+            **{f: getattr(sim.sonar, f) for f in SONAR_FAULTS},
+        }
+
+    @property
+    def withheld(self) -> tuple[str, ...]:
+        """No class is withheld."""
+        return ()
+
+    # ------------------------------------------------------------------ report and CLI
+    @classmethod
+    def describe_setting(cls, table: Mapping[str, Any], values: Mapping[str, list[Any]], sizes: str) -> str:
+        """The main result's training and test corruption, doors and furniture."""
+        def vals(name: str) -> str:
+            return " / ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in values.get(name, [])) or "n/a"
+
+        return (f"The main result (condition `test`): rooms of real buildings, trained at C_s = {vals('train_sonar')}, "
+                f"C_r = {vals('train_rotation_deg')}°, C_t = {vals('train_translation')}, tested at C_s = {vals('test_sonar')}, "
+                f"C_r = {vals('test_rotation_deg')}°, C_t = {vals('test_translation')} ({sizes}); doors {vals('doors')}, "
+                f"test furniture {vals('test_furniture')}. Accuracies are per building: see the buildings section.")
+
+    def gallery(self) -> None:
+        """No per-class gallery (a building has up to 63 rooms); the buildings section draws its own."""
+        return None
+
+    def dataset(self) -> Dataset:
+        """This dataset's sets in the npz exchange format (``gslbench generate``)."""
+        from gslbench.datasets.buildings.generate import generate_buildings
+
+        return generate_buildings(self.spec)
