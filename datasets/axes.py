@@ -81,6 +81,12 @@ AXES: dict[str, Axis] = {a.name: a for a in (
          "furniture moved by up to (metres)", "furniture moved by up to", " m", 0.0, 16.0),
     Axis("furniture_remove", "test_furniture_remove", "test sets' probability of removing each obstacle",
          "probability of removing each obstacle", "probability of removing each obstacle", "", 0.0, 1.0),
+    # issue 13: a real Polaroid ring's faults ([dataset.sonar], gslbench.datasets.simulator.sonar.sensor_faults)
+    Axis("dropout_rate", "test_dropout_rate", "test sets' probability that a reading's echo is lost (no point mapped)",
+         "sonar dropout rate (lost echoes)", "sonar dropout rate", "", 0.0, 1.0),
+    Axis("false_echo_rate", "test_false_echo_rate",
+         "test sets' probability that a reading is a short false echo (crosstalk), uniform below its true range",
+         "false echo rate (crosstalk)", "false echo rate", "", 0.0, 1.0),
 )}
 
 #: the axes the ``robustness:none=0`` condition sets to 0

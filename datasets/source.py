@@ -165,6 +165,13 @@ class DataSource(ABC):
     def with_seed(self, seed: int) -> "DataSource":
         """The same source at another seed."""
 
+    def parts(self) -> list["DataSource"]:
+        """The datasets this configured source stands for at its seed, each one a source (and one
+        cell per method variant); default ``[self]``. A source whose ``[dataset]`` table describes
+        several classifications (e.g. one per building, per door setting) returns one per dataset,
+        each with its own :meth:`data_key` and :meth:`row_values`."""
+        return [self]
+
     @abstractmethod
     def to_dict(self) -> dict[str, Any]:
         """The parsed ``[dataset]`` keys as plain JSON data, seed left out; :meth:`from_table`

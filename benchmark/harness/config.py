@@ -144,8 +144,8 @@ class BenchmarkConfig:
     report: ReportOptions = field(default_factory=ReportOptions)
 
     def sources(self) -> list[DataSource]:
-        """The data source at each seed, in seed order."""
-        return [self.source.with_seed(s) for s in self.seeds]
+        """The data source at each seed, in seed order, each split into its datasets (:meth:`DataSource.parts`)."""
+        return [part for s in self.seeds for part in self.source.with_seed(s).parts()]
 
     def to_dict(self) -> dict[str, Any]:
         """The parsed config as plain JSON-able data."""

@@ -317,6 +317,9 @@ def clean_accuracy(data: ReportData, method: str, params: str) -> tuple[float, f
 def confusion(data: ReportData, method: str, params: str) -> tuple[list[str], np.ndarray] | None:
     """Confusion counts of a variant's successful test rows, summed over seeds (trained rooms only).
 
+    Only rows with the first row's classes are summed (a source of several datasets, e.g. one per
+    building, has other classes in its other datasets).
+
     Returns
     -------
     rooms : list of str
@@ -332,6 +335,7 @@ def confusion(data: ReportData, method: str, params: str) -> tuple[list[str], np
     if g.empty:
         return None
     rooms: list[str] = json.loads(g["rooms"].iloc[0])
+    g = g[g["rooms"] == g["rooms"].iloc[0]]  # a source of several datasets (parts): the first one's classes
     counts = np.zeros((len(rooms), len(rooms)), dtype=np.int64)
     for y_true, y_pred in zip(g["y_true"], g["y_pred"]):
         t, p = np.asarray(json.loads(y_true), int), np.asarray(json.loads(y_pred), int)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import re
 from pathlib import Path
+from gslbench.benchmark.report import buildings as buildings
 from gslbench.benchmark.report import paper as paper
 from gslbench.benchmark.report import sections as sections
 from gslbench.benchmark.report import studies as studies
@@ -26,6 +27,7 @@ SECTIONS: list[Section] = [
     sections.headline,
     sections.summary,
     sections.robustness,
+    buildings.buildings,
     studies.disorientation,
     studies.furniture,
     studies.unknown_room,

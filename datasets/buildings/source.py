@@ -8,8 +8,7 @@
   rooms ``building/room-NN``; ``false`` pools every selected building into one;
 * ``doors = "closed" | "open"``, or a list of both (one dataset per value);
 * ``test_furniture = "none" | "drawn"``, or a list of both (one dataset each; training never sees
-  the furniture either way); the robustness axis ``furniture_drawn = [1]`` re-tests a trained
-  model on furnished test sets instead;
+  the furniture either way);
 * ``min_room_area_m2``, ``problem_space_m`` (:mod:`.building`), and the room simulator's
   keys: ``train_per_room``, ``test_per_room``, ``train_corruption``, ``test_corruption``,
   ``start_heading_error_deg``, ``sonar``, ``exploration``.
@@ -33,18 +32,20 @@ from gslbench.datasets.buildings.simulate import DOORS
 from gslbench.datasets.buildings.spec import BUILDING_KEYS, SIMULATION_KEYS, TEST_FURNITURE, BuildingsSpec
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.simulator.source import room_split
 from gslbench.datasets.simulator.spec import SONAR_FAULTS
+from gslbench.datasets.source import DataSource, Split
 
 #: robustness axes of this source (corruption axes change the test corruption)
 CORRUPTION = ("sonar", "rotation_deg", "translation")
-AXES = (*CORRUPTION, "start_heading_error_deg", "furniture_drawn", *SONAR_FAULTS)
+AXES = (*CORRUPTION, "start_heading_error_deg", *SONAR_FAULTS)
 
 _memo: OrderedDict[str, Dataset] = OrderedDict()
 _keys: dict[str, str] = {}
 
 
 @dataclass(frozen=True)
-class BuildingsSource:
+class BuildingsSource(DataSource):
     """Simulated runs in the rooms of real buildings (module docstring).
 
     Attributes
@@ -169,6 +170,10 @@ class BuildingsSource:
             _memo.popitem(last=False)
         return data
 
+    def split(self, part: str, cache_dir: Path | None = None, keep: int = 1) -> Split:
+        """The ``part`` sets; the classes are the rooms ``building/room-NN``."""
+        return room_split(self.load(cache_dir, keep), part)
+
     def needs_generating(self, cache_dir: Path) -> bool:
         """Whether ``cache_dir`` lacks this dataset's npz."""
         return not (Path(cache_dir) / f"{self.data_key()}.npz").exists()
@@ -185,11 +190,7 @@ class BuildingsSource:
         corruption = dataclasses.replace(sim.test_corruption, **{a: v for a, v in changes.items() if a in CORRUPTION})
         sonar = dataclasses.replace(sim.sonar, **{a: v for a, v in changes.items() if a in SONAR_FAULTS})
         heading = changes.get("start_heading_error_deg", sim.start_heading_error_deg)
-        furniture = self.spec.test_furniture
-        if "furniture_drawn" in changes:
-            furniture = "drawn" if changes["furniture_drawn"] >= 0.5 else "none"
         test_only = self.spec.replace(
-            test_furniture=furniture,
             simulation=sim.replace(train_per_room=0, test_corruption=corruption, sonar=sonar, start_heading_error_deg=heading),
         )
         if test_only == self.spec.replace(simulation=sim.replace(train_per_room=0)):
@@ -205,8 +206,7 @@ class BuildingsSource:
             "train_sonar": train.sonar, "train_rotation_deg": train.rotation_deg, "train_translation": train.translation,
             "test_sonar": test.sonar, "test_rotation_deg": test.rotation_deg, "test_translation": test.translation,
             "start_heading_error_deg": sim.start_heading_error_deg,
-            "furniture_drawn": 1.0 if self.spec.test_furniture == "drawn" else 0.0,
-            **{f: getattr(sim.sonar, f) for f in SONAR_FAULTS},
+            "test_dropout_rate": sim.sonar.dropout_rate, "test_false_echo_rate": sim.sonar.false_echo_rate,
         }
 
     @property
@@ -224,7 +224,9 @@ class BuildingsSource:
         return (f"The main result (condition `test`): rooms of real buildings, trained at C_s = {vals('train_sonar')}, "
                 f"C_r = {vals('train_rotation_deg')}°, C_t = {vals('train_translation')}, tested at C_s = {vals('test_sonar')}, "
                 f"C_r = {vals('test_rotation_deg')}°, C_t = {vals('test_translation')} ({sizes}); doors {vals('doors')}, "
-                f"test furniture {vals('test_furniture')}. Accuracies are per building: see the buildings section.")
+                f"test furniture {vals('test_furniture')}. Each building, door setting and test furniture is its own dataset: "
+                "the headline and the summary pool them (their \"seeds\" count datasets, their CIs spread over "
+                "buildings and conditions); the per-building accuracies are in the buildings section.")
 
     def gallery(self) -> None:
         """No per-class gallery (a building has up to 63 rooms); the buildings section draws its own."""

@@ -23,7 +23,7 @@ from gslbench.datasets.characters import SPACE_HEIGHT_M, SPACE_WIDTH_M
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.source import UNKNOWN, DataSource, Gallery, Split
-from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
+from gslbench.datasets.simulator.spec import SONAR_FAULTS, Corruption, DatasetSpec
 
 #: the robustness axes that set a DatasetSpec field of the test sets (the others: test_corruption)
 SPEC_FIELDS = {"start_heading_error_deg": "start_heading_error_deg", "furniture_shift_m": "test_furniture_shift_m",
@@ -114,20 +114,22 @@ class RoomsSource(DataSource):
         """
         corruption = dataclasses.replace(self.spec.test_corruption,
                                          **{a: v for a, v in changes.items() if a in CORRUPTION_AXES})
-        others = {SPEC_FIELDS[a]: v for a, v in changes.items() if a not in CORRUPTION_AXES}
-        test_only = self.spec.replace(train_per_room=0, test_corruption=corruption, **others)
+        others = {SPEC_FIELDS[a]: v for a, v in changes.items() if a in SPEC_FIELDS}
+        sonar = dataclasses.replace(self.spec.sonar, **{a: v for a, v in changes.items() if a in SONAR_FAULTS})
+        test_only = self.spec.replace(train_per_room=0, test_corruption=corruption, sonar=sonar, **others)
         if test_only == self.spec.replace(train_per_room=0):
             return self
         return dataclasses.replace(self, spec=test_only)
 
     def row_values(self) -> dict[str, Any]:
-        """Training and test corruption, initial heading error, furniture changes."""
+        """Training and test corruption, initial heading error, furniture changes, sonar faults."""
         train, test, spec = self.spec.train_corruption, self.spec.test_corruption, self.spec
         return {
             "train_sonar": train.sonar, "train_rotation_deg": train.rotation_deg, "train_translation": train.translation,
             "test_sonar": test.sonar, "test_rotation_deg": test.rotation_deg, "test_translation": test.translation,
             "start_heading_error_deg": spec.start_heading_error_deg,
             "test_furniture_shift_m": spec.test_furniture_shift_m, "test_furniture_remove": spec.test_furniture_remove,
+            "test_dropout_rate": spec.sonar.dropout_rate, "test_false_echo_rate": spec.sonar.false_echo_rate,
         }
 
     @property
