@@ -111,11 +111,40 @@ def generate_command(config: Path | None, out: Path) -> int:
     return 0
 
 
-def show_command(room: str, rooms: str = "builtin", config: Path | None = None, seed: int = 0, out: Path | None = None) -> int:
-    """Draw a room, its trajectories, mapped points and character, without and with corruption."""
+def show_command(room: str, rooms: str = "builtin", config: Path | None = None, seed: int = 0, out: Path | None = None,
+                 buildings: str | None = None, doors: str | None = None) -> int:
+    """Draw a room, its trajectories, mapped points and character, without and with corruption.
+
+    ``room`` may be ``BUILDING[:ROOM]`` (:func:`gslbench.benchmark.cli.show_building.parse_target`):
+    then the building with its rooms numbered, or that room's runs on the building map.
+    """
+    from gslbench.benchmark.cli.show_building import parse_target, show_building_command
     from gslbench.benchmark.cli.show_figure import draw_room_figure
+
+    target = parse_target(room, buildings)
+    if target is not None:
+        table = _buildings_table(config)
+        table["seed"] = seed
+        if doors is not None:
+            table["doors"] = doors
+        print(f"wrote {show_building_command(*target, table, out)}")
+        return 0
 
     spec = read_dataset_spec(config)
     path = draw_room_figure(room, rooms, spec, seed, out)
     print(f"wrote {path}")
     return 0
+
+
+def _buildings_table(config: Path | None) -> dict:
+    """The simulation keys of a buildings config's ``[dataset]`` (first door / furniture setting), or ``{}``."""
+    if config is None:
+        return {}
+    source = read_source(config)
+    if source.name != "buildings":
+        raise InputError(f"{config}: [dataset] source = {source.name!r}; `gslbench show BUILDING` takes a buildings config")
+    table = {k: v for k, v in source.to_dict().items() if k not in ("buildings", "select", "per_building")}
+    for key in ("doors", "test_furniture"):
+        if isinstance(table.get(key), list):
+            table[key] = table[key][0]
+    return table

@@ -34,8 +34,11 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("config", nargs="?", type=Path, help="benchmark config TOML (default: the paper's protocol)")
     gen.add_argument("--out", type=Path, required=True, help="output .npz file")
 
-    show = sub.add_parser("show", help="draw a room, its trajectories, mapped points and character")
-    show.add_argument("room", help="room name (a built-in one, e.g. office-a, or one of the --rooms folder)")
+    show = sub.add_parser("show", help="draw a room (or a building), its trajectories, mapped points and character")
+    show.add_argument("room", help="room name (a built-in one, e.g. office-a, or one of the --rooms folder), "
+                                   "or BUILDING[:ROOM]: a building folder (or a folder name in --buildings) and a room number")
+    show.add_argument("--buildings", help="folder of building folders (ROS maps) that BUILDING is looked up in")
+    show.add_argument("--doors", choices=("closed", "open"), help="buildings: what the sonar sees (default: the config's, else closed)")
     show.add_argument("--rooms", default="builtin", help='"builtin" or a folder of room files')
     show.add_argument("--config", type=Path, help="take corruption and sonar settings from this config")
     show.add_argument("--seed", type=_non_negative_int, default=0, help="seed of the simulated runs (>= 0)")
@@ -70,7 +73,8 @@ def dispatch(args: argparse.Namespace) -> int:
     if args.command == "show":
         from gslbench.benchmark.cli.dataset_commands import show_command
 
-        return show_command(args.room, rooms=args.rooms, config=args.config, seed=args.seed, out=args.out)
+        return show_command(args.room, rooms=args.rooms, config=args.config, seed=args.seed, out=args.out,
+                            buildings=args.buildings, doors=args.doors)
     if args.command == "methods":
         from gslbench.benchmark.cli.methods_command import methods_command
 

@@ -15,6 +15,7 @@ from gslbench.datasets.buildings.building import Building, BuildingRoom
 from gslbench.datasets.buildings.generate import classes
 from gslbench.datasets.buildings.simulate import BuildingRoomModel
 from gslbench.datasets.buildings.spec import BuildingsSpec
+from gslbench.datasets.errors import InputError
 from gslbench.datasets.characters import IMAGE_SHAPE, SPACE_HEIGHT_M, SPACE_WIDTH_M, room_character
 from gslbench.datasets.simulator.corruption import stream_keys
 from gslbench.datasets.simulator.generate import SPLIT_IDS, simulate_run
@@ -127,3 +128,45 @@ def draw_building_room_figure(spec: BuildingsSpec, building: Building, room: Bui
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def parse_target(target: str, buildings: str | None) -> tuple[Path, int | None] | None:
+    """``BUILDING[:ROOM]`` as (building folder, room number), or ``None`` when it names no building.
+
+    BUILDING is a building folder (one holding map.yaml) or a folder name inside ``buildings``.
+
+    Raises
+    ------
+    InputError
+        ROOM is not a number, or BUILDING is not in ``buildings``.
+    """
+    name, _, room = target.partition(":")
+    folder = Path(name)
+    if not (folder / "map.yaml").is_file():
+        if buildings is None:
+            return None
+        folder = Path(buildings) / name
+        if not (folder / "map.yaml").is_file():
+            from gslbench.datasets.buildings.building import building_folders
+
+            names = ", ".join(p.name for p in building_folders(buildings))
+            raise InputError(f"show {target!r}: no building {name!r} in {buildings}; choose one of: {names}")
+    if room and not room.isdigit():
+        raise InputError(f"show {target!r}: ROOM must be a room number (e.g. {name}:3); `gslbench show {name}` numbers them")
+    return folder, (int(room) if room else None)
+
+
+def show_building_command(folder: Path, number: int | None, spec_table: dict, out: Path | None) -> Path:
+    """Draw the building (no room number) or one room's runs; return the PNG written.
+
+    ``spec_table`` holds ``[dataset]`` keys of the buildings source (corruption, doors, seed, ...).
+    """
+    spec = BuildingsSpec.from_mapping({**spec_table, "buildings": str(folder)})
+    building = spec.load()[0]
+    if number is None:
+        return draw_building_figure(building, out)
+    room = building.room(number)
+    if room in building.left_out:
+        raise InputError(f"{room.name}: left out ({room.size_m[0]:.1f} m x {room.size_m[1]:.1f} m is larger than the problem space); "
+                         "choose a kept room or raise problem_space_m")
+    return draw_building_room_figure(spec, building, room, out)

@@ -6,6 +6,9 @@ rooms; accuracy per method, door setting and test furniture with 95 % confidence
 the confusion matrix of the hardest building; a map of that building with its rooms numbered
 and the characters of its lookalike rooms; the source of the maps.
 
+The furnished columns are either datasets of their own (``test_furniture = "drawn"``) or the
+same trained models re-tested on furnished test sets (``[robustness] furniture_drawn = [1]``).
+
 Confidence intervals: over seeds (Student-t) when a condition has several seeds; with one seed,
 the Wilson score interval of the accuracy over that building's test sets (a binomial interval:
 it covers the sampling of test sets, not of training sets).
@@ -32,6 +35,10 @@ MAPS_SOURCE = (
     "LGPL for academic and non-commercial use; for commercial use, contact Fraunhofer IPA. The maps are read from "
     "`../shared/buildings` and are not part of this repository."
 )
+
+
+#: the condition of the robustness axis furniture_drawn = 1
+FURNISHED = "robustness:furniture_drawn=1"
 
 
 def wilson(correct: float, n: int) -> tuple[float, float]:
@@ -87,10 +94,11 @@ def _building_facts(ctx: ReportContext, names: list[str]) -> tuple[str, dict, ob
 
 def buildings(ctx: ReportContext) -> str | None:
     """The buildings section (module docstring), or ``None`` without building results."""
-    t = ctx.data.ok_test
-    if "building" not in t.columns or t["building"].isna().all():
+    r = ctx.data.results
+    if "building" not in r.columns or r["building"].isna().all():
         return None
-    t = t[t["building"].notna()]
+    # the main rows, and the same models re-tested on furnished test sets
+    t = r[r["condition"].isin(["test", FURNISHED]) & (r["status"] == "ok") & r["building"].notna()]
     names = sorted(set(t["building"]))
     conditions = _conditions(t)
     facts, loaded, source = _building_facts(ctx, [n for n in names if "+" not in n])

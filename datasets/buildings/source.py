@@ -8,7 +8,8 @@
   rooms ``building/room-NN``; ``false`` pools every selected building into one;
 * ``doors = "closed" | "open"``, or a list of both (one dataset per value);
 * ``test_furniture = "none" | "drawn"``, or a list of both (one dataset each; training never sees
-  the furniture either way);
+  the furniture either way); the robustness axis ``furniture_drawn = [1]`` instead re-tests each
+  trained model on furnished test sets (one training for both);
 * ``min_room_area_m2``, ``problem_space_m`` (:mod:`.building`), and the room simulator's
   keys: ``train_per_room``, ``test_per_room``, ``train_corruption``, ``test_corruption``,
   ``start_heading_error_deg``, ``sonar``, ``exploration``.
@@ -38,7 +39,7 @@ from gslbench.datasets.source import DataSource, Split
 
 #: robustness axes of this source (corruption axes change the test corruption)
 CORRUPTION = ("sonar", "rotation_deg", "translation")
-AXES = (*CORRUPTION, "start_heading_error_deg", *SONAR_FAULTS)
+AXES = (*CORRUPTION, "start_heading_error_deg", "furniture_drawn", *SONAR_FAULTS)
 
 _memo: OrderedDict[str, Dataset] = OrderedDict()
 _keys: dict[str, str] = {}
@@ -190,7 +191,11 @@ class BuildingsSource(DataSource):
         corruption = dataclasses.replace(sim.test_corruption, **{a: v for a, v in changes.items() if a in CORRUPTION})
         sonar = dataclasses.replace(sim.sonar, **{a: v for a, v in changes.items() if a in SONAR_FAULTS})
         heading = changes.get("start_heading_error_deg", sim.start_heading_error_deg)
+        furniture = self.spec.test_furniture
+        if "furniture_drawn" in changes:
+            furniture = "drawn" if changes["furniture_drawn"] >= 0.5 else "none"
         test_only = self.spec.replace(
+            test_furniture=furniture,
             simulation=sim.replace(train_per_room=0, test_corruption=corruption, sonar=sonar, start_heading_error_deg=heading),
         )
         if test_only == self.spec.replace(simulation=sim.replace(train_per_room=0)):
@@ -206,6 +211,7 @@ class BuildingsSource(DataSource):
             "train_sonar": train.sonar, "train_rotation_deg": train.rotation_deg, "train_translation": train.translation,
             "test_sonar": test.sonar, "test_rotation_deg": test.rotation_deg, "test_translation": test.translation,
             "start_heading_error_deg": sim.start_heading_error_deg,
+            "furniture_drawn": 1.0 if self.spec.test_furniture == "drawn" else 0.0,
             "test_dropout_rate": sim.sonar.dropout_rate, "test_false_echo_rate": sim.sonar.false_echo_rate,
         }
 

@@ -46,7 +46,7 @@ class RoomsSource(DataSource):
 
     name: ClassVar[str] = "rooms"
     keys: ClassVar[tuple[str, ...]] = (*(f.name for f in fields(DatasetSpec) if f.name != "seed"), "unknown_rooms")
-    axes: ClassVar[tuple[str, ...]] = tuple(AXES)
+    axes: ClassVar[tuple[str, ...]] = tuple(a for a in AXES if a in (*CORRUPTION_AXES, *SPEC_FIELDS, *SONAR_FAULTS))
     columns: ClassVar[dict[str, str]] = {"train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL"}
     gallery_title: ClassVar[str | None] = "Room characters"
     class_noun: ClassVar[str] = "room"
