@@ -49,11 +49,13 @@ def test_cell_keys_of_the_shipped_configs_are_pinned(name):
 
 
 def test_built_in_sources_are_registered_like_methods():
-    assert {"rooms", "digits"} <= set(source_entry_points())
+    assert {"rooms", "digits", "buildings"} <= set(source_entry_points())
     assert load_source("rooms").name == "rooms" and load_source("digits").given_images
     with pytest.raises(KeyError, match="unknown data source 'faces'; registered sources: "):
         load_source("faces")
-    assert sources_supporting("sonar") == ["rooms"] and "digits" not in sources_supporting("furniture_remove")
+    assert sources_supporting("sonar") == ["buildings", "rooms"] and "digits" not in sources_supporting("furniture_remove")
+    assert sources_supporting("furniture_drawn") == ["buildings"]
+    assert sources_supporting("dropout_rate") == ["buildings", "rooms"]
 
 
 def test_schema_has_every_axis_column_and_every_source_column():
@@ -96,7 +98,7 @@ def test_a_third_party_source_key_and_a_robustness_axis_it_lacks_are_refused(tmp
     config.write_text('[dataset]\nsource = "bars"\ntrain_per_room = 3\n[[method]]\nname = "mlp"\n')
     assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
-    assert '[dataset].train_per_room: not a key of source = "bars"; it applies to source = "rooms"' in err
+    assert '[dataset].train_per_room: not a key of source = "bars"; it applies to source = "buildings" or "rooms"' in err
     config.write_text('[dataset]\nsource = "bars"\n[[method]]\nname = "mlp"\n[robustness]\nsonar = [0.1]\n')
     assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 2
     assert 'source = "bars" has no test corruption to vary' in capsys.readouterr().err

@@ -12,6 +12,7 @@ from gslbench.benchmark.harness.config import parse_dataset_table
 from gslbench.datasets.characters import digitize, gross_shift
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.buildings.source import BuildingsSource
 from gslbench.datasets.simulator.source import RoomsSource
 from gslbench.datasets.simulator.spec import DatasetSpec
 from gslbench.datasets.source import DataSource
@@ -141,7 +142,7 @@ def _buildings_table(config: Path | None) -> dict:
     if config is None:
         return {}
     source = read_source(config)
-    if source.name != "buildings":
+    if not isinstance(source, BuildingsSource):
         raise InputError(f"{config}: [dataset] source = {source.name!r}; `gslbench show BUILDING` takes a buildings config")
     table = {k: v for k, v in source.to_dict().items() if k not in ("buildings", "select", "per_building")}
     for key in ("doors", "test_furniture"):

@@ -238,7 +238,7 @@ def parse_dataset_table(dataset_table: Any, path: Path) -> tuple[DataSource, tup
     own = {k: v for k, v in dataset_table.items() if k not in COMMON_DATASET_KEYS}
     for key in sorted(set(own) - set(cls.keys)):
         others = [n for n, c in load_all_sources().items() if n != name and key in c.keys]
-        hint = f'; it applies to source = "{others[0]}"' if others else ""
+        hint = "; it applies to source = " + " or ".join(f'"{o}"' for o in others) if others else ""
         raise InputError(f'{where}.{key}: not a key of source = "{name}"{hint}; '
                          f"allowed keys: {', '.join(sorted((*COMMON_DATASET_KEYS, *cls.keys)))}")
     seed = dataset_table.get("seed", 0)

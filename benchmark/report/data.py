@@ -280,7 +280,8 @@ def robustness(data: ReportData, variants: pd.DataFrame) -> pd.DataFrame:
             if own.empty:
                 continue
             points = [own]
-            held = {c: set(own[c].astype(float)) for a, c in AXIS_COLUMNS.items() if a != axis}
+            # the other axes the rows record (an axis their source does not support stays NULL)
+            held = {c: set(own[c].astype(float)) for a, c in AXIS_COLUMNS.items() if a != axis and own[c].notna().any()}
             if all(len(values) == 1 for values in held.values()):
                 for condition in ("test", "robustness:none=0"):
                     extra = mine[mine["condition"] == condition]
