@@ -22,13 +22,13 @@ import numpy as np
 from skimage.morphology import remove_small_objects
 
 from gslbench.datasets.buildings.building import SPECK_AREA_M2, Building, BuildingRoom
+from gslbench.datasets.buildings.spec import DOORS
 from gslbench.datasets.buildings.raster import crop_geometry, raster_free_space, wall_geometry
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.simulator.sonar import RoomGeometry
 
 #: floor windows keep this many non-floor pixels around the room
 PAD_PX = 3
-DOORS = ("closed", "open")
 
 
 def _window(building: Building, room: BuildingRoom, margin_px: int) -> tuple[slice, slice]:

@@ -29,8 +29,7 @@ from typing import Any, ClassVar, Mapping
 import numpy as np
 
 from gslbench.datasets.buildings.building import building_folders
-from gslbench.datasets.buildings.simulate import DOORS
-from gslbench.datasets.buildings.spec import BUILDING_KEYS, SIMULATION_KEYS, TEST_FURNITURE, BuildingsSpec
+from gslbench.datasets.buildings.spec import BUILDING_KEYS, DOORS, SIMULATION_KEYS, TEST_FURNITURE, BuildingsSpec
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.simulator.source import room_split

@@ -15,11 +15,12 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from gslbench.datasets.buildings.building import MIN_ROOM_AREA_M2, building_folders, load_building, Building
-from gslbench.datasets.buildings.simulate import DOORS
 from gslbench.datasets.characters import SPACE_HEIGHT_M, SPACE_WIDTH_M
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.simulator.spec import DatasetSpec
 
+#: what the sonar sees (gslbench.datasets.buildings.simulate)
+DOORS = ("closed", "open")
 TEST_FURNITURE = ("none", "drawn")
 #: [dataset] keys of this spec; the simulation keys go to DatasetSpec
 BUILDING_KEYS = ("buildings", "select", "doors", "test_furniture", "min_room_area_m2", "problem_space_m")
