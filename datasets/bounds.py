@@ -67,6 +67,8 @@ BOUNDS: dict[str, Bound] = {
     "sonar.min_range": Bound(0, 100),
     "sonar.max_range": Bound(0, 100, lo_open=True),   # the problem space's diagonal is 20.4 m
     "sonar.sub_rays": Bound(1, 64, integer=True),
+    "sonar.dropout_rate": Bound(0, 1),                # probability that an echo is lost
+    "sonar.false_echo_rate": Bound(0, 1),             # probability of a short false echo
     # [dataset.exploration]: 8 waypoints, 1 m legs, a firing every 0.5 m by default
     "exploration.waypoints": Bound(0, 200, integer=True),
     "exploration.min_leg_m": Bound(0, 16),

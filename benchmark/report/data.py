@@ -297,7 +297,8 @@ def robustness(data: ReportData, variants: pd.DataFrame) -> pd.DataFrame:
             if own.empty:
                 continue
             points = [own]
-            held = {c: set(own[c].astype(float)) for a, c in AXIS_COLUMNS.items() if a != axis}
+            # the other axes the rows record (an axis their source does not support stays NULL)
+            held = {c: set(own[c].astype(float)) for a, c in AXIS_COLUMNS.items() if a != axis and own[c].notna().any()}
             if all(len(values) == 1 for values in held.values()):
                 for condition in ("test", "robustness:none=0"):
                     extra = mine[mine["condition"] == condition]
@@ -338,6 +339,9 @@ def condition_accuracy(data: ReportData, method: str, params: str, condition: st
 def confusion(data: ReportData, method: str, params: str) -> tuple[list[str], np.ndarray] | None:
     """Confusion counts of a variant's successful test rows, summed over seeds (trained rooms only).
 
+    Only rows with the first row's classes are summed (a source of several datasets, e.g. one per
+    building, has other classes in its other datasets).
+
     Returns
     -------
     rooms : list of str
@@ -353,6 +357,7 @@ def confusion(data: ReportData, method: str, params: str) -> tuple[list[str], np
     if g.empty:
         return None
     rooms: list[str] = json.loads(g["rooms"].iloc[0])
+    g = g[g["rooms"] == g["rooms"].iloc[0]]  # a source of several datasets (parts): the first one's classes
     counts = np.zeros((len(rooms), len(rooms)), dtype=np.int64)
     for y_true, y_pred in zip(g["y_true"], g["y_pred"]):
         t, p = np.asarray(json.loads(y_true), int), np.asarray(json.loads(y_pred), int)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -23,7 +23,7 @@ from gslbench.datasets.safe_io import atomic_write
 from gslbench.datasets.simulator.furniture import change_furniture
 from gslbench.datasets.simulator.robot import MAX_FIRINGS, ROTATION_ERROR_MODES, explore
 from gslbench.datasets.rooms import Room, load_rooms
-from gslbench.datasets.simulator.sonar import N_SECTORS, RoomGeometry, cone_offsets, map_points, ring_offsets, ring_ranges
+from gslbench.datasets.simulator.sonar import N_SECTORS, RoomGeometry, cone_offsets, map_points, ring_offsets, ring_ranges, sensor_faults
 from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
 
 #: split name -> the split id that keys its random streams
@@ -111,6 +111,8 @@ def simulate_run(model: RoomModel, keys: np.ndarray, corruption: Corruption, spe
         poses_true, ring, cone_offsets(so.beam_deg, so.sub_rays), g.segs, g.normals, g.seg_vertex, g.verts,
         np.radians(so.incidence_cutoff_deg), so.min_range, so.max_range, N_SECTORS,
     )
+    if so.dropout_rate > 0 or so.false_echo_rate > 0:
+        ranges = sensor_faults(ranges, so.dropout_rate, so.false_echo_rate, keys[SONAR], so.min_range, so.max_range)
     points, points_true, point_pose, sensed, calc, transducer = map_points(
         ranges, poses_true, poses_dr, ring, corruption.sonar, keys[SONAR]
     )
@@ -160,10 +162,27 @@ def generate(spec: DatasetSpec, splits: Sequence[str] = ("train", "test")) -> Da
         Flat arrays in the npz exchange format, train sets first.
     """
     rooms = load_rooms(spec.rooms)
+    return dataset_from_runs(
+        ((split, r, run) for split, r, _, run in simulate_sets(spec, splits, rooms)), [r.name for r in rooms], spec.canonical_json()
+    )
+
+
+def dataset_from_runs(runs: Iterable[tuple[str, int, SimulatedRun]], class_names: Sequence[str], spec_json: str) -> Dataset:
+    """Flatten simulated runs into a :class:`Dataset` (the npz exchange format).
+
+    Parameters
+    ----------
+    runs : iterable of (split, class index, SimulatedRun)
+        In dataset order.
+    class_names : sequence of str
+        The class (room) names, in label order.
+    spec_json : str
+        The generating spec's canonical JSON.
+    """
     pts, pts_true, pp, pt, pd, labels, split_names, images = [], [], [], [], [], [], [], []
     n_pts = n_poses = 0
     offsets, pose_offsets = [0], [0]
-    for split, r, _, run in simulate_sets(spec, splits, rooms):
+    for split, r, run in runs:
         pts.append(run.points)
         pts_true.append(run.points_true)
         pp.append(run.point_pose + n_poses)
@@ -185,9 +204,9 @@ def generate(spec: DatasetSpec, splits: Sequence[str] = ("train", "test")) -> Da
         pose_offsets=np.array(pose_offsets, dtype=np.int64),
         labels=np.array(labels, dtype=np.int64),
         split=np.array(split_names, dtype="U5"),
-        rooms=np.array([r.name for r in rooms], dtype=str),
+        rooms=np.array(list(class_names), dtype=str),
         images=np.array(images, dtype=np.uint8).reshape(-1, *IMAGE_SHAPE),
-        spec_json=spec.canonical_json(),
+        spec_json=spec_json,
         points_true=np.vstack(pts_true) if pts_true else np.empty((0, 2)),
     )
 

@@ -20,8 +20,9 @@ The transducers sit at the robot's centre, evenly spaced from its heading.
 Speed: one compiled kernel per run loops over firings. Per firing it computes every
 vertex's bearing and every edge's distance once, bins each edge into the angular sectors it
 covers as seen from the robot, and casts each ray only against the edges of its sector,
-skipping those farther than the best hit so far. Rays per second count every sub-ray and
-every corner line-of-sight ray.
+skipping those farther than the best hit so far. A corner's line of sight is tested only
+when it lies in a cone that has no nearer echo yet (it could change nothing otherwise). Rays
+per second count every sub-ray and every corner line-of-sight ray cast.
 """
 
 from __future__ import annotations
@@ -31,10 +32,12 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from gslbench.datasets.simulator.corruption import six_sigma
+from gslbench.datasets.simulator.corruption import six_sigma, stream_uniform
 
 #: angular sectors for the per-firing edge culling (measured: see ``gslbench perf simulator``)
 N_SECTORS = 64
+#: mixed into the sonar stream key for the fault draws, so that the noise draws stay as they are
+FAULT_SALT = np.uint64(0x5DEECE66D)
 
 
 @dataclass(frozen=True)
@@ -197,6 +200,8 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
         # bin every edge into the sectors its angular extent covers
         sec_count[:] = 0
         for s in range(n_s):
+            if dmin[s] > max_range:  # beyond range: neither its echo nor its shadow can matter
+                continue
             a0, a1 = v_ang[seg_vertex[s, 0]], v_ang[seg_vertex[s, 1]]
             span = (a1 - a0 + np.pi) % two_pi - np.pi
             lo = a0 if span >= 0 else a1
@@ -209,11 +214,12 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
         # specular echoes: nearest valid sub-ray of each beam
         for i in range(n_t):
             b = np.inf
+            reach = max_range * (1.0 + 1e-9)  # hits beyond the range are no echo either way
             for j in range(n_sub):
                 r = i * n_sub + j
                 dx, dy = rel_c[r] * ch - rel_s[r] * sh, rel_s[r] * ch + rel_c[r] * sh
                 q = int(h_sec + rel_sec[r]) % n_sectors
-                t, s = _nearest(ox, oy, dx, dy, segs, dmin, sec_items, q, sec_count[q], -1, -1, b)
+                t, s = _nearest(ox, oy, dx, dy, segs, dmin, sec_items, q, sec_count[q], -1, -1, min(b, reach))
                 rays += 1
                 if s >= 0 and abs(dx * normals[s, 0] + dy * normals[s, 1]) >= cos_cut:
                     b = t
@@ -224,13 +230,27 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
                 d = v_dist[v]
                 if d < min_range or d > max_range:
                     continue
+                # the corner matters only to cones that contain it and have no nearer echo yet:
+                # test its line of sight only then (the result is the same, with fewer rays)
+                bearing = (v_ang[v] - heading) % two_pi  # in [0, 2 pi), as the ring
+                wanted = False
+                for i in range(n_t):
+                    off = bearing - ring[i]
+                    if off > np.pi:
+                        off -= two_pi
+                    elif off < -np.pi:
+                        off += two_pi
+                    if abs(off) <= half + 1e-12 and d < best[i]:
+                        wanted = True
+                        break
+                if not wanted:
+                    continue
                 q = int((v_ang[v] % two_pi) * per_rad) % n_sectors
                 dx, dy = (verts[v, 0] - ox) / d, (verts[v, 1] - oy) / d
                 t, _ = _nearest(ox, oy, dx, dy, segs, dmin, sec_items, q, sec_count[q], v_first[v], v_second[v], d)
                 rays += 1
                 if t != np.inf:
                     continue
-                bearing = (v_ang[v] - heading) % two_pi  # in [0, 2 pi), as the ring
                 for i in range(n_t):
                     off = bearing - ring[i]
                     if off > np.pi:
@@ -301,3 +321,47 @@ def map_points(ranges, poses_true, poses_dr, ring, c_sonar, key):
             point_pose[k], sensed[k], calc[k], transducer[k] = f, rs, r, i
             k += 1
     return points, points_true, point_pose, sensed, calc, transducer
+
+
+@numba.njit(cache=True)
+def sensor_faults(ranges, dropout_rate, false_echo_rate, key, min_range, max_range):
+    """A real ring's faults applied to the true ranges R_calc (``[dataset.sonar]`` options).
+
+    * *Dropout* (probability ``dropout_rate`` per reading that has an echo): the echo is lost
+      and the Polaroid reports its maximum range, i.e. no point is mapped (NaN).
+    * *False echo* (probability ``false_echo_rate`` per reading, echo or not): crosstalk from
+      another transducer or an early multipath return makes the reading short: its range is
+      uniform in [``min_range``, R], R the reading's true range (``max_range`` if it had no
+      echo). It then gets the sonar corruption like any reading. It takes precedence over a
+      dropout of the same reading.
+
+    Draws ``3 * (f * n_transducers + i) + {0, 1, 2}`` of the stream ``key ^ FAULT_SALT`` decide
+    reading i of firing f, so the noise draws of :func:`map_points` are untouched.
+
+    Parameters
+    ----------
+    ranges : ndarray of shape (n_firings, n_transducers)
+        R_calc, NaN where no echo.
+    dropout_rate, false_echo_rate : float
+        Probabilities in [0, 1].
+    key : uint64
+        The set's sonar stream key.
+    min_range, max_range : float
+
+    Returns
+    -------
+    ndarray of shape (n_firings, n_transducers)
+    """
+    n_f, n_t = ranges.shape
+    out = ranges.copy()
+    k = key ^ FAULT_SALT
+    for f in range(n_f):
+        for i in range(n_t):
+            d = 3 * (f * n_t + i)
+            r = ranges[f, i]
+            if false_echo_rate > 0.0 and stream_uniform(k, d + 1) < false_echo_rate:
+                top = max_range if np.isnan(r) else r
+                out[f, i] = min_range + (top - min_range) * stream_uniform(k, d + 2)
+            elif dropout_rate > 0.0 and not np.isnan(r) and stream_uniform(k, d) < dropout_rate:
+                out[f, i] = np.nan
+    return out

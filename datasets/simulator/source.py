@@ -27,7 +27,7 @@ from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.floor_plan import OccupancyMap
 from gslbench.datasets.source import UNKNOWN, DataSource, Gallery, Split
-from gslbench.datasets.simulator.spec import Corruption, DatasetSpec
+from gslbench.datasets.simulator.spec import SONAR_FAULTS, Corruption, DatasetSpec
 
 #: the robustness axes that set a DatasetSpec field of the test sets (the others: test_corruption)
 SPEC_FIELDS = {"start_heading_error_deg": "start_heading_error_deg", "furniture_shift_m": "test_furniture_shift_m",
@@ -53,7 +53,7 @@ class RoomsSource(DataSource):
     name: ClassVar[str] = "rooms"
     keys: ClassVar[tuple[str, ...]] = (*(f.name for f in fields(DatasetSpec) if f.name != "seed"), "unknown_rooms",
                                        "validation")
-    axes: ClassVar[tuple[str, ...]] = tuple(AXES)
+    axes: ClassVar[tuple[str, ...]] = tuple(a for a in AXES if a in (*CORRUPTION_AXES, *SPEC_FIELDS, *SONAR_FAULTS))
     columns: ClassVar[dict[str, str]] = {"train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL"}
     gallery_title: ClassVar[str | None] = "Room characters"
     class_noun: ClassVar[str] = "room"
@@ -139,8 +139,9 @@ class RoomsSource(DataSource):
                              "robustness conditions: remove [robustness] or validation")
         corruption = dataclasses.replace(self.spec.test_corruption,
                                          **{a: v for a, v in changes.items() if a in CORRUPTION_AXES})
-        others = {SPEC_FIELDS[a]: v for a, v in changes.items() if a not in CORRUPTION_AXES}
-        test_only = self.spec.replace(train_per_room=0, test_corruption=corruption, **others)
+        others = {SPEC_FIELDS[a]: v for a, v in changes.items() if a in SPEC_FIELDS}
+        sonar = dataclasses.replace(self.spec.sonar, **{a: v for a, v in changes.items() if a in SONAR_FAULTS})
+        test_only = self.spec.replace(train_per_room=0, test_corruption=corruption, sonar=sonar, **others)
         if test_only == self.spec.replace(train_per_room=0):
             return self
         return dataclasses.replace(self, spec=test_only)
@@ -151,7 +152,7 @@ class RoomsSource(DataSource):
 
     def row_values(self) -> dict[str, Any]:
         """Training and test corruption (with ``validation``: the training corruption, the held-out
-        runs' own), initial heading error, furniture changes."""
+        runs' own), initial heading error, furniture changes, sonar faults."""
         train, test, spec = self.spec.train_corruption, self.spec.test_corruption, self.spec
         if self.validation:
             test = train
@@ -160,6 +161,7 @@ class RoomsSource(DataSource):
             "test_sonar": test.sonar, "test_rotation_deg": test.rotation_deg, "test_translation": test.translation,
             "start_heading_error_deg": spec.start_heading_error_deg,
             "test_furniture_shift_m": spec.test_furniture_shift_m, "test_furniture_remove": spec.test_furniture_remove,
+            "test_dropout_rate": spec.sonar.dropout_rate, "test_false_echo_rate": spec.sonar.false_echo_rate,
         }
 
     @property

@@ -46,6 +46,10 @@ class Corruption:
         return self
 
 
+#: SonarSpec fields that simulate a real ring's faults (left out of the spec's JSON when 0)
+SONAR_FAULTS = ("dropout_rate", "false_echo_rate")
+
+
 @dataclass(frozen=True)
 class SonarSpec:
     """The sonar ring (defaults: a Polaroid 6500 ring of 24 transducers at 15 degrees).
@@ -62,6 +66,12 @@ class SonarSpec:
         Polaroid 6500 limits in metres; no point is mapped when nothing echoes in range.
     sub_rays : int
         Rays sampling the cone (ignored when ``beam_deg`` is 0).
+    dropout_rate : float
+        Probability that a reading's echo is lost (a max-range reading: no point); 0 = the
+        paper's ideal ring (:func:`gslbench.datasets.simulator.sonar.sensor_faults`).
+    false_echo_rate : float
+        Probability that a reading is a short false echo (crosstalk), uniform between
+        ``min_range`` and the true range; 0 = none.
     """
 
     transducers: int = 24
@@ -70,6 +80,8 @@ class SonarSpec:
     min_range: float = 0.15
     max_range: float = 10.7
     sub_rays: int = 7
+    dropout_rate: float = 0.0
+    false_echo_rate: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -141,13 +153,17 @@ class DatasetSpec:
     def to_dict(self) -> dict[str, Any]:
         """The spec as plain JSON-able data (nested dicts).
 
-        ``rotation_error`` is left out at its default, ``"accumulate"``, so that the specs, cache
-        keys and cell keys of every config written before the switch existed stay the same.
+        ``rotation_error`` at its default (``"accumulate"``) and the sonar fault rates at their
+        default 0 are left out, so that the specs, cache keys and cell keys of every config written
+        before those options existed stay the same.
         """
-        d = dataclasses.asdict(self)
-        if d["rotation_error"] == ROTATION_ERROR_DEFAULT:
-            del d["rotation_error"]
-        return d
+        data = dataclasses.asdict(self)
+        if data["rotation_error"] == ROTATION_ERROR_DEFAULT:
+            del data["rotation_error"]
+        for name in SONAR_FAULTS:
+            if data["sonar"][name] == 0:
+                del data["sonar"][name]
+        return data
 
     def canonical_json(self) -> str:
         """Order-independent JSON text of the spec."""
