@@ -33,15 +33,26 @@ def package_versions(methods: list[str]) -> dict[str, str]:
     return dict(sorted(versions.items()))
 
 
-def git_commit() -> str | None:
-    """The commit of the gslbench checkout (``-dirty`` if tracked files changed), or ``None``."""
-    here = Path(__file__).resolve().parent
+#: tracked paths whose changes do not make a checkout ``-dirty``: the generated reports (a run
+#: rewrites its own ``reports/<name>/`` files, and the next report must not be marked dirty by that)
+GENERATED_PATHS = ("reports",)
+
+
+def git_commit(checkout: Path | None = None) -> str | None:
+    """The commit of the gslbench checkout (or of the git checkout holding ``checkout``), or
+    ``None`` outside a git checkout.
+
+    ``-dirty`` is appended when a tracked file other than the generated reports
+    (:data:`GENERATED_PATHS`) differs from the commit: the code or a config was edited.
+    """
+    here = Path(checkout) if checkout is not None else Path(__file__).resolve().parent
+    excluded = [f":(top,exclude){path}" for path in GENERATED_PATHS]
     try:
         sha = subprocess.run(
             ["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10, check=True
         ).stdout.strip()
         dirty = subprocess.run(
-            ["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+            ["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no", "--", ":(top)", *excluded],
             capture_output=True, text=True, timeout=10, check=True,
         ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
