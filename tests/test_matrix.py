@@ -122,8 +122,36 @@ def test_repeated_cells_and_clashing_variants_are_refused(tmp_path):
     twice = CONFIG + '\n[[method]]\nname = "raises-in-fit"\n'
     with pytest.raises(InputError, match=r"\[\[method\]\] #3: repeats the cell 'raises-in-fit'"):
         cells_of(tmp_path, twice)
-    clash = CONFIG + '\n[[method]]\nname = "raises-in-fit"\nparams = {message = "other"}\n'
+    # the default message set explicitly: another cell (other params), the same label
+    clash = CONFIG + '\n[[method]]\nname = "raises-in-fit"\nparams = {message = "this plugin always fails in fit"}\n'
     with pytest.raises(InputError, match="variant name 'raises-in-fit' is used twice; give the entries distinct labels"):
         cells_of(tmp_path, clash)
-    labelled = clash.replace('params = {message = "other"}', 'params = {message = "other"}\nlabel = "other"')
+    labelled = clash.replace('fails in fit"}', 'fails in fit"}\nlabel = "other"')
     assert len(cells_of(tmp_path, labelled)) == 12
+
+
+def test_labels_show_every_parameter_that_differs_from_the_default(tmp_path):
+    text = CONFIG.replace('params = {metric = ["euclidean", "manhattan"], shrink = [0.0, 0.5]}',
+                          'params = {metric = "manhattan", shrink = 0.0}')
+    text += '\n[[method]]\nname = "raises-in-fit"\nlabel = "loud"\nparams = {message = "boom"}\n'
+    variants = {c.variant for c in cells_of(tmp_path, text) if c.seed == 0}
+    # metric fixed at a non-default value is shown; shrink fixed at its default (0.0) is not
+    assert variants == {'nearest-centroid metric="manhattan"', "raises-in-fit", 'loud message="boom"'}
+
+
+def test_a_default_value_written_out_keeps_the_label_and_changes_no_other_key(tmp_path):
+    plain = cells_of(tmp_path, CONFIG, "a.toml")
+    text = CONFIG.replace('name = "raises-in-fit"', 'name = "raises-in-fit"\nparams = {message = "this plugin always fails in fit"}')
+    spelled = cells_of(tmp_path, text, "b.toml")
+    assert [c.variant for c in plain] == [c.variant for c in spelled]
+    assert [c.key for c in plain if c.method != "raises-in-fit"] == [c.key for c in spelled if c.method != "raises-in-fit"]
+
+
+@pytest.mark.parametrize("a, b, same", [
+    (1, 1.0, True), (45.0, 45, True), (True, 1, False), (False, False, True),
+    ((1, 2), [1, 2], True), ((1, 2), (1, 3), False), (None, None, True), ("x", "y", False),
+])
+def test_same_value(a, b, same):
+    from gslbench.benchmark.harness.matrix import same_value
+
+    assert same_value(a, b) is same

@@ -78,3 +78,15 @@ def test_runs_and_csv_export(tmp_path):
     assert [(r["cell_key"], r["accuracy"], r["error"], r["y_true"]) for r in rows] == [
         ("a", "", "fit: x, y", ""), ("b", "0.125", "", "[0, 1]")
     ]
+
+
+def test_relabel_changes_only_the_label_of_the_given_cells(tmp_path):
+    with ResultStore(tmp_path) as store:
+        store.write_cell("a", [row("a"), row("a", "robustness:none=0")], ["test", "robustness:none=0"], "r1")
+        store.write_cell("b", [row("b")], ["test"], "r1")
+        before = store.rows()
+        assert store.relabel({"a": "m max_epochs=60", "b": "m"}) == 2   # b already has its label
+        after = store.rows()
+        assert [r["variant"] for r in after] == ["m max_epochs=60", "m max_epochs=60", "m"]
+        strip = [{k: v for k, v in r.items() if k != "variant"} for r in before]
+        assert strip == [{k: v for k, v in r.items() if k != "variant"} for r in after]

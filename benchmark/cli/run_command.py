@@ -109,6 +109,7 @@ def _plan(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: s
         conds.setdefault(cell.spec.key(), conditions(cell.spec, cfg.robustness))
     wanted = {c.key: [cond.name for cond in conds[c.spec.key()]] for c in cells}
     done = store.completed(wanted)
+    store.relabel({c.key: c.variant for c in cells if c.key in done})
     to_run, n_skipped = [], 0
     for cell in (c for c in cells if c.key not in done):
         reason = skip_reason(cell)

@@ -8,6 +8,7 @@ key and changing any value changes it; the cell's ``random_state`` derives from 
 from __future__ import annotations
 
 import hashlib
+import inspect
 import itertools
 import json
 from dataclasses import dataclass
@@ -94,10 +95,43 @@ def _format(value: Any) -> str:
     return json.dumps(value, separators=(",", ":"))
 
 
-def variant_label(entry: MethodEntry, params: dict[str, Any]) -> str:
-    """The entry's label (or method name) followed by ``key=value`` for each expanded key."""
-    varying = [k for k in sorted(entry.params) if len(entry.params[k]) > 1]
-    return " ".join([entry.label or entry.name, *(f"{k}={_format(params[k])}" for k in varying)])
+def _plain(value: Any) -> Any:
+    """``value`` with tuples as lists (TOML arrays are tuples, defaults may be either)."""
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def same_value(a: Any, b: Any) -> bool:
+    """Whether a config value equals a default: numbers by value (``1 == 1.0``), a bool only
+    equal to a bool, sequences element by element."""
+    a, b = _plain(a), _plain(b)
+    if isinstance(a, bool) or isinstance(b, bool):
+        return type(a) is type(b) and a == b
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(same_value(x, y) for x, y in zip(a, b))
+    try:
+        return bool(a == b)
+    except (TypeError, ValueError):  # e.g. arrays compared element-wise
+        return False
+
+
+def variant_label(entry: MethodEntry, params: dict[str, Any], defaults: dict[str, Any] | None = None) -> str:
+    """The entry's label (or method name), then ``key=value`` for every parameter that is
+    expanded (a list in the config) or differs from the method's default, in key order.
+
+    A parameter fixed at a non-default value is shown too (``rfnn max_epochs=60``), so that no
+    modified variant reads as the method's default. ``defaults``: the constructor's defaults
+    (:func:`gslbench.methods.base.method_parameters`); a parameter without one is always shown.
+    """
+    defaults = {} if defaults is None else defaults
+    empty = inspect.Parameter.empty
+
+    def shown(key: str) -> bool:
+        default = defaults.get(key, empty)
+        return len(entry.params[key]) > 1 or default is empty or not same_value(params[key], default)
+
+    return " ".join([entry.label or entry.name, *(f"{k}={_format(params[k])}" for k in sorted(entry.params) if shown(k))])
 
 
 def expand(config: BenchmarkConfig) -> list[Cell]:
@@ -115,9 +149,10 @@ def expand(config: BenchmarkConfig) -> list[Cell]:
     for spec in config.specs():
         for i, entry in enumerate(config.methods):
             where = f"{config.path}: [[method]] #{i + 1}"
+            defaults = method_parameters(load_method(entry.name))
             for params in param_grid(entry.params):
                 key = cell_key(spec, entry.name, params, config.options)
-                variant = variant_label(entry, params)
+                variant = variant_label(entry, params, defaults)
                 identity = canonical_json({"method": entry.name, "params": params})
                 if key in seen_keys:
                     raise InputError(f"{where}: repeats the cell {variant!r} of {seen_keys[key]}; remove one of them")

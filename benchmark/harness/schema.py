@@ -12,7 +12,7 @@ RESULT_COLUMNS: dict[str, str] = {
                                           # start_heading_error_deg|furniture_shift_m|furniture_remove|none)
     "method": "TEXT NOT NULL",            # registered name
     "params": "TEXT NOT NULL",            # canonical JSON of the method params (sorted keys)
-    "variant": "TEXT NOT NULL",           # readable label, e.g. "rfnn features=3"
+    "variant": "TEXT NOT NULL",           # label: every expanded or non-default param, e.g. "rfnn max_epochs=60"
     "seed": "INTEGER NOT NULL",
     "dataset_key": "TEXT NOT NULL",       # DatasetSpec.key() of the data the row was tested on
     "train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL",

@@ -144,6 +144,20 @@ class ResultStore:
                 (cell_key, status, run_id, utc_now()),
             )
 
+    def relabel(self, variants: dict[str, str]) -> int:
+        """Set the stored ``variant`` label of cells (cell key -> label) where it differs.
+
+        Labels are presentation, not identity (the cell key is): a finished cell stored under an
+        older label takes the current one, so that one report never shows two labels for a
+        variant. Returns the number of rows changed.
+        """
+        with self.con:
+            cur = self.con.executemany(
+                "UPDATE results SET variant = ? WHERE cell_key = ? AND variant != ?",
+                [(label, key, label) for key, label in variants.items()],
+            )
+        return cur.rowcount
+
     def rows(self) -> list[dict[str, Any]]:
         """Every ``results`` row as a dict, in :data:`EXPORT_ORDER`."""
         cur = self.con.execute(f"SELECT * FROM results ORDER BY {', '.join(EXPORT_ORDER)}")
