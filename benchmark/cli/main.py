@@ -51,6 +51,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--force", action="store_true", help="accept a changed config in an existing OUT; its old rows are kept beside the new ones")
     run.add_argument("--quiet", action="store_true", help="log lines instead of a progress bar")
     run.add_argument("--no-report", action="store_true", help="do not write the report at the end")
+    run.add_argument("--method", metavar="NAME", help="run only the [[method]] entries of this name")
+    run.add_argument("--fail-fast", action="store_true",
+                     help="stop at the first failed cell and print its full traceback (also in OUT/errors.log)")
 
     rep = sub.add_parser("report", help="write the markdown report of a results directory")
     rep.add_argument("dir", type=Path)
@@ -81,6 +84,7 @@ def dispatch(args: argparse.Namespace) -> int:
         return run_command(
             args.config, args.out, jobs=args.jobs, scheduler=args.scheduler,
             force=args.force, quiet=args.quiet, report=not args.no_report,
+            method=args.method, fail_fast=args.fail_fast,
         )
     if args.command == "report":
         from gslbench.benchmark.report.writer import write_report

@@ -21,11 +21,12 @@ from gslbench.datasets.errors import InputError
 
 from gslbench.benchmark.harness.backends import backend_name, dask_client, execute
 from gslbench.benchmark.harness.config import BenchmarkConfig, Execution, load_config
+from gslbench.benchmark.harness.logs import RunLogs
 from gslbench.benchmark.harness.matrix import Cell, expand, skip_reason
 from gslbench.benchmark.harness.progress import Progress
 from gslbench.benchmark.harness.provenance import git_commit, machine, package_versions
 from gslbench.benchmark.harness.runner import (
-    Condition, cache_path, conditions, generate_datasets, needed_specs, run_cell, skipped_row,
+    TRACEBACK_KEY, Condition, cache_path, conditions, generate_datasets, needed_specs, run_cell, skipped_row,
 )
 from gslbench.benchmark.harness.store import CSV_NAME, ResultStore, utc_now
 
@@ -102,7 +103,32 @@ def _record_run(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], exe
     return run_id
 
 
-def _plan(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: str) -> _Plan:
+class FailFast(Exception):
+    """``--fail-fast``: a cell failed; the run stops (its row and traceback are saved)."""
+
+    def __init__(self, cell: Cell, row: dict):
+        super().__init__(row["error"])
+        self.cell, self.row = cell, row
+
+
+def select_method(cells: list[Cell], cfg: BenchmarkConfig, method: str | None) -> list[Cell]:
+    """The cells of one ``[[method]]`` name (``--method``), or all of them.
+
+    Raises
+    ------
+    InputError
+        If no ``[[method]]`` of the config has that name.
+    """
+    if method is None:
+        return cells
+    chosen = [c for c in cells if c.method == method]
+    if not chosen:
+        names = ", ".join(dict.fromkeys(m.name for m in cfg.methods))
+        raise InputError(f"--method {method}: {cfg.path} has no [[method]] of that name; choose one of: {names}")
+    return chosen
+
+
+def _plan(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: str, logs: RunLogs) -> _Plan:
     """Skip the complete cells; record the ones their method declares invalid; the rest run."""
     conds: dict[str, list[Condition]] = {}
     for cell in cells:
@@ -117,13 +143,18 @@ def _plan(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: s
             to_run.append(cell)
         else:
             store.write_cell(cell.key, [skipped_row(cell, reason)], wanted[cell.key], run_id)
+            logs.skipped(cell.variant, cell.seed, cell.key, reason)
             n_skipped += 1
     return _Plan(conds, wanted, to_run, len(done), n_skipped)
 
 
 def _run_cells(store: ResultStore, plan: _Plan, n_cells: int, cache: Path, execution: Execution,
-               run_id: str, quiet: bool) -> int:
-    """Run the planned cells, committing each as it finishes; return the number that failed."""
+               run_id: str, quiet: bool, logs: RunLogs, fail_fast: bool = False) -> int:
+    """Run the planned cells, committing each as it finishes; return the number that failed.
+
+    Each finished cell is a line of ``run.log``; a failed one's traceback goes to ``errors.log``.
+    With ``fail_fast`` the first failure raises :class:`FailFast` (after it is saved).
+    """
     if not plan.to_run:
         return 0
     progress = Progress(total=n_cells, initial=n_cells - len(plan.to_run), quiet=quiet)
@@ -135,7 +166,17 @@ def _run_cells(store: ResultStore, plan: _Plan, n_cells: int, cache: Path, execu
             store.write_cell(key, rows, plan.wanted[key], run_id)
             failed = rows[0]["status"] == "failed"
             failures += failed
-            progress.update(_label(by_key[key], rows), failed=failed)
+            cell = by_key[key]
+            if failed:
+                logs.failed(cell.variant, cell.seed, key, rows[0]["error"], rows[0].get(TRACEBACK_KEY))
+            else:
+                logs.line(f"done {_label(cell, rows)}")
+            progress.update(_label(cell, rows), failed=failed)
+            if failed and fail_fast:
+                raise FailFast(cell, rows[0])
+    except FailFast:
+        progress.close()
+        raise
     except BaseException:
         progress.close()
         _say(f"stopped: every finished cell is saved in {store.path}; rerun the same command to resume")
@@ -146,7 +187,8 @@ def _run_cells(store: ResultStore, plan: _Plan, n_cells: int, cache: Path, execu
 
 def run_command(
     config: Path, out: Path, *, jobs: int | None = None, scheduler: str | None = None,
-    force: bool = False, quiet: bool = False, report: bool = True,
+    force: bool = False, quiet: bool = False, report: bool = True, method: str | None = None,
+    fail_fast: bool = False,
 ) -> int:
     """Run (or resume) the benchmark of ``config`` into ``out``.
 
@@ -166,11 +208,16 @@ def run_command(
         One log line per finished cell instead of a progress bar.
     report : bool
         Write the report (``gslbench.benchmark.report.writer.write_report``) at the end.
+    method : str, optional
+        Run only the cells of this ``[[method]]`` name.
+    fail_fast : bool
+        Stop at the first failed cell and print its full traceback (no report).
 
     Returns
     -------
     int
-        0, or 1 if a cell failed (its row says why; a rerun retries it).
+        0, or 1 if a cell failed (its row says why, ``OUT/errors.log`` has its traceback; a
+        rerun retries it).
 
     Raises
     ------
@@ -180,7 +227,7 @@ def run_command(
     started = time.perf_counter()
     cfg = load_config(config)
     execution = effective_execution(cfg, jobs, scheduler)
-    cells = expand(cfg)
+    cells = select_method(expand(cfg), cfg, method)
     out = Path(out).resolve()
     backend = backend_name(execution.backend, execution.jobs)
     with ExitStack() as stack:
@@ -189,22 +236,40 @@ def run_command(
         store = stack.enter_context(ResultStore(out))
         _check_same_config(store, cfg, out, force)
         run_id = _record_run(store, cfg, cells, execution, backend)
-        plan = _plan(store, cfg, cells, run_id)
+        logs = RunLogs(out, run_id)
+        only = f" (--method {method})" if method else ""
+        logs.line(f"start: {config} into {out}{only}, git commit {git_commit() or 'n/a'}")
+        plan = _plan(store, cfg, cells, run_id, logs)
         where = f"dask at {execution.scheduler}" if backend == "dask" else f"{backend}, jobs={execution.jobs}"
-        _say(
-            f"{len(cells)} cells: {plan.n_done} already done, {plan.n_skipped} skipped, "
-            f"{len(plan.to_run)} to run ({where})"
-        )
+        counts = (f"{len(cells)} cells{only}: {plan.n_done} already done, {plan.n_skipped} skipped, "
+                  f"{len(plan.to_run)} to run ({where})")
+        logs.line(counts)
+        _say(counts + (f"; skip reasons in {logs.run_log}" if plan.n_skipped else ""))
         try:
             _generate(cfg, plan.to_run, out / "cache", execution, quiet)
-            failures = _run_cells(store, plan, len(cells), out / "cache", execution, run_id, quiet)
+            failures = _run_cells(store, plan, len(cells), out / "cache", execution, run_id, quiet, logs, fail_fast)
+        except FailFast as stop:
+            _fail_fast_stop(stop, logs)
+            return 1
         finally:
             n_rows = store.export_csv(out / CSV_NAME)
         store.finish_run(run_id, time.perf_counter() - started)
-    _say(f"{out / CSV_NAME}: {n_rows} rows; {failures} failed cells in this run" + ("; rerun to retry them" if failures else ""))
+        logs.line(f"finished: {n_rows} rows in {CSV_NAME}; {failures} failed cells in this run")
+    tracebacks = f" (tracebacks in {logs.errors_log})" if failures else ""
+    _say(f"{out / CSV_NAME}: {n_rows} rows; {failures} failed cells in this run"
+         + (f"; rerun to retry them{tracebacks}" if failures else ""))
+    _say(f"log: {logs.run_log}")
     if report:
         _write_report(out)
     return 1 if failures else 0
+
+
+def _fail_fast_stop(stop: FailFast, logs: RunLogs) -> None:
+    """Print the failed cell and its full traceback; the run stops without a report."""
+    logs.line(f"stopped by --fail-fast at {stop.cell.variant} seed={stop.cell.seed}")
+    _say(f"--fail-fast: {stop.cell.variant} seed={stop.cell.seed} failed: {stop.row['error']}")
+    print(stop.row.get(TRACEBACK_KEY) or "(no traceback recorded)", file=sys.stderr, end="", flush=True)
+    _say(f"traceback also in {logs.errors_log}; log: {logs.run_log}; fix it and rerun the same command to resume")
 
 
 def _write_report(out: Path) -> None:

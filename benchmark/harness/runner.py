@@ -191,12 +191,18 @@ def skipped_row(cell: Cell, reason: str) -> dict[str, Any]:
     return row
 
 
+#: the key under which a failed row carries its full traceback text to the parent process; not a
+#: results column (the store keeps :data:`RESULT_COLUMNS` only): the parent writes it to ``OUT/errors.log``
+TRACEBACK_KEY = "_traceback"
+
+
 def _failed_row(cell: Cell, phase: str, exc: BaseException) -> dict[str, Any]:
     frame = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
     where = f" (at {Path(frame.filename).name}:{frame.lineno})" if frame else ""
     message = " ".join(str(exc).split())  # one line
     row = _base_row(cell, Condition("test", cell.spec))
     row.update(status="failed", error=f"{phase}: {type(exc).__name__}: {message}{where}")
+    row[TRACEBACK_KEY] = "".join(traceback.format_exception(exc))
     return row
 
 
@@ -290,7 +296,8 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
         ``cell.key``.
     rows : list of dict
         One row per condition (columns of :data:`gslbench.benchmark.harness.schema.RESULT_COLUMNS`), or a
-        single ``"failed"`` row naming the phase and the error if anything raised.
+        single ``"failed"`` row naming the phase and the error if anything raised (it also
+        carries the full traceback under :data:`TRACEBACK_KEY`).
     """
     phase = _Phase()
     try:
