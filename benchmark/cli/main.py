@@ -59,6 +59,10 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("dir", type=Path)
     rep.add_argument("--out", type=Path, help="report path (default: DIR/report.md)")
 
+    cmp = sub.add_parser("compare", help="compare the results (predictions, accuracies; not timings) of two OUT folders")
+    cmp.add_argument("a", type=Path, help="an OUT folder (or a committed report folder)")
+    cmp.add_argument("b", type=Path, help="the reference to compare it with, e.g. reports/paper")
+
     perf = sub.add_parser("perf", help="speed benchmarks, printed as ratios measured side by side")
     perf.add_argument("sections", nargs="*", help="sections to run (default: all)")
     return parser
@@ -91,6 +95,10 @@ def dispatch(args: argparse.Namespace) -> int:
 
         print(write_report(args.dir, args.out))
         return 0
+    if args.command == "compare":
+        from gslbench.benchmark.cli.compare_command import compare_command
+
+        return compare_command(args.a, args.b)
     if args.command == "perf":
         from gslbench.benchmark.perf.command import perf_command
 
