@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import sqlite3
@@ -19,7 +20,7 @@ from report_fixture import SWEEP, build_fixture, fixture_config
 
 SECTION_TITLES = [
     "Headline", "Summary", "Paper vs measured", "Figure 12 equivalent: misclassification vs RFNN features",
-    "Robustness", "Cost vs accuracy", "Confusion matrices", "Room characters", "Missing / failed", "Run facts",
+    "Robustness", "Cost vs accuracy", "Confusion matrices", "Accuracy per room", "Room characters", "Missing / failed", "Run facts",
 ]
 
 
@@ -268,3 +269,34 @@ def test_cli_report_out_elsewhere_and_missing_database(tmp_path: Path, capsys: p
 def test_runner_shaped_config_gives_title_and_description(problem_report: str) -> None:
     assert problem_report.startswith("# gslbench report: Paper replication\n\nThe paper's protocol.\n")
     assert "Seeds in the config: [0, 1, 2]" in problem_report
+
+
+def test_per_room_accuracy_equals_an_independent_count(clean_report: tuple[Path, str]) -> None:
+    out, text = clean_report
+    rows = {r["room"]: r for r in table_rows(section(text, "Accuracy per room"))}
+    con = sqlite3.connect(out / "results.sqlite")
+    frame = pd.read_sql("SELECT * FROM results WHERE condition = 'test' AND status = 'ok'", con)
+    con.close()
+    variants = [h for h in next(iter(rows.values())) if h != "room"]
+    assert variants
+    for variant in variants:
+        g = frame[frame["variant"] == variant]
+        for room, row in rows.items():
+            per_seed = []
+            for rooms, y_true, y_pred in zip(g["rooms"], g["y_true"], g["y_pred"]):
+                label = json.loads(rooms).index(room)
+                pairs = [(t, p) for t, p in zip(json.loads(y_true), json.loads(y_pred)) if t == label]
+                per_seed.append(100.0 * sum(t == p for t, p in pairs) / len(pairs))
+            mean = sum(per_seed) / len(per_seed)
+            assert close_to_printed(row[variant].split(" ± ")[0], mean), (variant, room)
+
+
+@pytest.mark.parametrize("name", ["report.html", "report.pdf", "report"])
+def test_report_out_refuses_an_extension_it_does_not_write(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                          name: str) -> None:
+    out = tmp_path / "results"
+    build_fixture(out)
+    assert main(["report", str(out), "--out", str(tmp_path / name)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "writes markdown only; give a path ending in .md" in err
+    assert not (tmp_path / name).exists()

@@ -63,6 +63,13 @@ def build_parser() -> argparse.ArgumentParser:
     cmp.add_argument("a", type=Path, help="an OUT folder (or a committed report folder)")
     cmp.add_argument("b", type=Path, help="the reference to compare it with, e.g. reports/paper")
 
+    table = sub.add_parser("table", help="results as a table: accuracy ± CI, cost, sets, per variant, room or condition")
+    table.add_argument("dirs", nargs="+", type=Path, metavar="DIR", help="OUT folders or committed report folders")
+    table.add_argument("--by", choices=("method", "room", "condition"), default="method", help="rows (default: method)")
+    table.add_argument("--format", choices=("md", "csv", "latex"), default="md", help="output format (default: md)")
+    table.add_argument("--variants", choices=("best", "all"), default="best",
+                       help="--by room|condition: each method's best variant (default) or every variant")
+
     perf = sub.add_parser("perf", help="speed benchmarks, printed as ratios measured side by side")
     perf.add_argument("sections", nargs="*", help="sections to run (default: all)")
     return parser
@@ -99,6 +106,10 @@ def dispatch(args: argparse.Namespace) -> int:
         from gslbench.benchmark.cli.compare_command import compare_command
 
         return compare_command(args.a, args.b)
+    if args.command == "table":
+        from gslbench.benchmark.cli.table_command import table_command
+
+        return table_command(args.dirs, by=args.by, fmt=args.format, variants=args.variants)
     if args.command == "perf":
         from gslbench.benchmark.perf.command import perf_command
 

@@ -14,11 +14,17 @@ import re
 from pathlib import Path
 from typing import Callable
 
+from gslbench.datasets.errors import InputError
+
 from gslbench.benchmark.report import sections as sections
 from gslbench.benchmark.report import studies as studies
 from gslbench.benchmark.report.context import ReportContext
 from gslbench.benchmark.report.data import load_report_data
 from gslbench.benchmark.report.gallery import room_characters
+from gslbench.benchmark.report.per_room import per_room
+
+#: the file names the report may have: it is markdown, whatever the name says
+REPORT_SUFFIXES = (".md",)
 
 Section = Callable[[ReportContext], "str | None"]
 
@@ -35,6 +41,7 @@ SECTIONS: list[Section] = [
     studies.digits,
     sections.cost,
     sections.confusion,
+    per_room,
     room_characters,
     sections.missing_failed,
     sections.run_facts,
@@ -71,10 +78,13 @@ def write_report(results_dir: Path, out: Path | None = None) -> Path:
     Raises
     ------
     InputError
-        If ``results_dir`` holds no results database.
+        If ``results_dir`` holds no results database, or ``out`` does not end in ``.md``.
     """
     results_dir = Path(results_dir)
     out = Path(out) if out is not None else results_dir / "report.md"
+    if out.suffix.lower() not in REPORT_SUFFIXES:
+        raise InputError(f"--out {out}: gslbench report writes markdown only; give a path ending in .md "
+                         "(convert it afterwards, e.g. with pandoc, for other formats)")
     data = load_report_data(results_dir)
     figures_dir = results_dir / "figures"
     out.parent.mkdir(parents=True, exist_ok=True)
