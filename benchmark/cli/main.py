@@ -70,6 +70,10 @@ def build_parser() -> argparse.ArgumentParser:
     table.add_argument("--variants", choices=("best", "all"), default="best",
                        help="--by room|condition: each method's best variant (default) or every variant")
 
+    board = sub.add_parser("leaderboard", help="REPORTS/README.md: the best method of every report folder, linked")
+    board.add_argument("reports", nargs="?", type=Path, default=Path("reports"), help="folder of report folders (default: reports)")
+    board.add_argument("--out", type=Path, help="output markdown (default: REPORTS/README.md)")
+
     perf = sub.add_parser("perf", help="speed benchmarks, printed as ratios measured side by side")
     perf.add_argument("sections", nargs="*", help="sections to run (default: all)")
     return parser
@@ -110,6 +114,10 @@ def dispatch(args: argparse.Namespace) -> int:
         from gslbench.benchmark.cli.table_command import table_command
 
         return table_command(args.dirs, by=args.by, fmt=args.format, variants=args.variants)
+    if args.command == "leaderboard":
+        from gslbench.benchmark.cli.leaderboard_command import leaderboard_command
+
+        return leaderboard_command(args.reports, args.out)
     if args.command == "perf":
         from gslbench.benchmark.perf.command import perf_command
 

@@ -1,0 +1,57 @@
+"""``gslbench leaderboard``: reports/README.md, the best variant of every report folder, linked."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from gslbench.benchmark.cli.leaderboard_command import leaderboard
+from gslbench.benchmark.cli.main import main
+from gslbench.benchmark.report.writer import write_report
+from report_fixture import build_fixture
+
+REPORTS = Path(__file__).resolve().parents[1] / "reports"
+
+
+@pytest.fixture(scope="module")
+def reports(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("reports")
+    for name in ("alpha", "beta"):
+        build_fixture(root / name)
+        write_report(root / name)
+    (root / "not-a-report").mkdir()
+    return root
+
+
+def test_one_linked_row_per_report_folder_with_its_best_variant(reports):
+    text = leaderboard(reports)
+    rows = [line for line in text.splitlines() if line.startswith("| [")]
+    assert [r.split("]")[0] for r in rows] == ["| [alpha", "| [beta"]
+    assert "(alpha/report.md)" in rows[0]
+    # the same best variant as the report's own headline; the runner-up is another method's best
+    headline = re.search(r"\*\*Best: (.+?)\*\*", (reports / "alpha" / "report.md").read_text(encoding="utf-8"))
+    best = headline.group(1)
+    cells = [c.strip() for c in rows[0].strip("|").split("|")]
+    assert cells[2] == f"**{best}**" and cells[-1] == "`abc1234`"
+    assert cells[6].split(" (")[0].split()[0] != best.split()[0]
+
+
+def test_the_command_writes_reports_readme_and_refuses_other_extensions(reports, capsys):
+    assert main(["leaderboard", str(reports)]) == 0
+    assert (reports / "README.md").read_text(encoding="utf-8") == leaderboard(reports)
+    assert main(["leaderboard", str(reports), "--out", str(reports / "board.html")]) == 2
+    assert "give a path ending in .md" in capsys.readouterr().err
+
+
+def test_a_folder_without_reports_is_refused(tmp_path, capsys):
+    assert main(["leaderboard", str(tmp_path)]) == 2
+    assert "no subfolder with report.md and results.csv" in capsys.readouterr().err
+
+
+def test_the_committed_leaderboard_is_current(tmp_path):
+    if not (REPORTS / "README.md").is_file():
+        pytest.skip("reports/README.md is not in this checkout")
+    assert (REPORTS / "README.md").read_text(encoding="utf-8") == leaderboard(REPORTS), (
+        "reports/README.md is stale: run `gslbench leaderboard reports` after regenerating a report")
