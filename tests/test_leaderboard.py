@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import re
+import sqlite3
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from gslbench.benchmark.cli.leaderboard_command import leaderboard
 from gslbench.benchmark.cli.main import main
-from gslbench.benchmark.report.writer import write_report
 from report_fixture import build_fixture
 
 REPORTS = Path(__file__).resolve().parents[1] / "reports"
@@ -18,9 +18,9 @@ REPORTS = Path(__file__).resolve().parents[1] / "reports"
 @pytest.fixture(scope="module")
 def reports(tmp_path_factory: pytest.TempPathFactory) -> Path:
     root = tmp_path_factory.mktemp("reports")
-    for name in ("alpha", "beta"):
+    for name in ("alpha", "beta"):  # the leaderboard reads a report's title and commit line only
         build_fixture(root / name)
-        write_report(root / name)
+        (root / name / "report.md").write_text(f"# gslbench report: Study {name}\n\n- git commit `abc1234`.\n")
     (root / "not-a-report").mkdir()
     return root
 
@@ -29,10 +29,14 @@ def test_one_linked_row_per_report_folder_with_its_best_variant(reports):
     text = leaderboard(reports)
     rows = [line for line in text.splitlines() if line.startswith("| [")]
     assert [r.split("]")[0] for r in rows] == ["| [alpha", "| [beta"]
-    assert "(alpha/report.md)" in rows[0]
-    # the same best variant as the report's own headline; the runner-up is another method's best
-    headline = re.search(r"\*\*Best: (.+?)\*\*", (reports / "alpha" / "report.md").read_text(encoding="utf-8"))
-    best = headline.group(1)
+    assert "(alpha/report.md) | Study alpha |" in rows[0]
+    # the best variant by an independent computation; the runner-up is another method's best
+    con = sqlite3.connect(reports / "alpha" / "results.sqlite")
+    test = pd.read_sql("SELECT * FROM results WHERE condition = 'test' AND status = 'ok'", con)
+    con.close()
+    means = test.groupby("variant")["accuracy"].mean().sort_values(ascending=False)
+    assert means.iloc[0] > means.iloc[1]  # no tie in the fixture
+    best = means.index[0]
     cells = [c.strip() for c in rows[0].strip("|").split("|")]
     assert cells[2] == f"**{best}**" and cells[-1] == "`abc1234`"
     assert cells[6].split(" (")[0].split()[0] != best.split()[0]
@@ -50,7 +54,7 @@ def test_a_folder_without_reports_is_refused(tmp_path, capsys):
     assert "no subfolder with report.md and results.csv" in capsys.readouterr().err
 
 
-def test_the_committed_leaderboard_is_current(tmp_path):
+def test_the_committed_leaderboard_is_current():
     if not (REPORTS / "README.md").is_file():
         pytest.skip("reports/README.md is not in this checkout")
     assert (REPORTS / "README.md").read_text(encoding="utf-8") == leaderboard(REPORTS), (
