@@ -74,6 +74,10 @@ def build_parser() -> argparse.ArgumentParser:
     board.add_argument("reports", nargs="?", type=Path, default=Path("reports"), help="folder of report folders (default: reports)")
     board.add_argument("--out", type=Path, help="output markdown (default: REPORTS/README.md)")
 
+    rooms = sub.add_parser("rooms", help="list the rooms of a room set: size, obstacles, lookalikes")
+    rooms.add_argument("sources", nargs="*", metavar="SOURCE",
+                       help='"builtin" (default) or a folder of room files; several mix them as rooms = [...] does')
+
     perf = sub.add_parser("perf", help="speed benchmarks, printed as ratios measured side by side")
     perf.add_argument("sections", nargs="*", help="sections to run (default: all)")
     return parser
@@ -118,6 +122,10 @@ def dispatch(args: argparse.Namespace) -> int:
         from gslbench.benchmark.cli.leaderboard_command import leaderboard_command
 
         return leaderboard_command(args.reports, args.out)
+    if args.command == "rooms":
+        from gslbench.benchmark.cli.rooms_command import rooms_command
+
+        return rooms_command(args.sources)
     if args.command == "perf":
         from gslbench.benchmark.perf.command import perf_command
 

@@ -258,18 +258,23 @@ def _string(value: Any, where: str) -> str:
 
 
 def resolve_rooms(spec: DatasetSpec, path: Path, where: str) -> DatasetSpec:
-    """A rooms folder is relative to the config file; it must exist."""
-    if spec.rooms == "builtin":
-        return spec
-    folder = Path(spec.rooms).expanduser()
-    if not folder.is_absolute():
-        folder = (path.parent / folder).resolve()
-    if not folder.is_dir():
-        raise InputError(
-            f"{where}: [dataset].rooms = {spec.rooms!r}: no such folder ({folder}); "
-            'give "builtin" or a folder of room JSON files (relative to the config file)'
-        )
-    return spec.replace(rooms=str(folder))
+    """A rooms folder is relative to the config file; it must exist (each one of a list too)."""
+    sources = spec.rooms if isinstance(spec.rooms, tuple) else (spec.rooms,)
+    resolved = []
+    for source in sources:
+        if source == "builtin":
+            resolved.append(source)
+            continue
+        folder = Path(source).expanduser()
+        if not folder.is_absolute():
+            folder = (path.parent / folder).resolve()
+        if not folder.is_dir():
+            raise InputError(
+                f"{where}: [dataset].rooms = {source!r}: no such folder ({folder}); "
+                'give "builtin" or a folder of room JSON files (relative to the config file)'
+            )
+        resolved.append(str(folder))
+    return spec.replace(rooms=tuple(resolved) if isinstance(spec.rooms, tuple) else resolved[0])
 
 
 def _seeds(table: Mapping[str, Any], seed: int, where: str) -> tuple[int, ...]:

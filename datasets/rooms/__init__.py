@@ -65,14 +65,26 @@ class Room:
 
 
 # ---------------------------------------------------------------------------- loading
-def room_files(rooms: str | Path = "builtin") -> list[Any]:
-    """The room files of a room set in class (file-name) order: package resources or paths.
+#: a room set: ``"builtin"``, a folder of room files, or a sequence of these (mixed, in order)
+RoomSource = str | Path | tuple[str | Path, ...] | list[str | Path]
+
+
+def room_sources(rooms: RoomSource) -> list[str | Path]:
+    """The room sets ``rooms`` names, in order (one for a string or path)."""
+    return list(rooms) if isinstance(rooms, (tuple, list)) else [rooms]
+
+
+def room_files(rooms: RoomSource = "builtin") -> list[Any]:
+    """The room files of a room set in class order (file-name order; set by set for a sequence):
+    package resources or paths.
 
     Raises
     ------
     InputError
-        The folder is missing or holds no ``*.json`` file.
+        A folder is missing or holds no ``*.json`` file.
     """
+    if isinstance(rooms, (tuple, list)):
+        return [f for source in rooms for f in room_files(source)]
     if str(rooms) == "builtin":
         folder = resources.files(__name__)
         return sorted((f for f in folder.iterdir() if f.name.endswith(".json")), key=lambda f: f.name)
@@ -85,26 +97,30 @@ def room_files(rooms: str | Path = "builtin") -> list[Any]:
     return files
 
 
-def rooms_digest(rooms: str | Path = "builtin") -> str:
-    """sha256 of a room set's file names and contents: edited room files give a new dataset key."""
+def rooms_digest(rooms: RoomSource = "builtin") -> str:
+    """sha256 of a room set's file names and contents (set by set for a sequence): edited room
+    files give a new dataset key."""
     digest = hashlib.sha256()
     for f in room_files(rooms):
         digest.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
     return digest.hexdigest()
 
 
-def load_rooms(rooms: str | Path = "builtin") -> list[Room]:
-    """Load a room set: ``"builtin"`` or a folder of ``*.json`` room files (file-name order).
+def load_rooms(rooms: RoomSource = "builtin") -> list[Room]:
+    """Load a room set: ``"builtin"`` or a folder of ``*.json`` room files (file-name order), or a
+    sequence of these (mixed: each set's rooms in turn).
 
     Raises
     ------
     InputError
-        The folder is missing or empty, a file is invalid, or two rooms share a name.
+        A folder is missing or empty, a file is invalid, or two rooms share a name.
     """
-    if str(rooms) == "builtin":
-        loaded = [parse_room(f.read_text(encoding="utf-8"), f"builtin:{f.name}") for f in room_files(rooms)]
-    else:
-        loaded = [load_room_file(f) for f in room_files(rooms)]
+    loaded = []
+    for source in room_sources(rooms):
+        if str(source) == "builtin":
+            loaded += [parse_room(f.read_text(encoding="utf-8"), f"builtin:{f.name}") for f in room_files(source)]
+        else:
+            loaded += [load_room_file(f) for f in room_files(source)]
     seen: dict[str, str] = {}
     for room in loaded:
         if room.name in seen:
@@ -123,7 +139,7 @@ def load_room_file(path: str | Path) -> Room:
     return parse_room(text, str(path))
 
 
-def find_room(room: str, rooms: str | Path = "builtin") -> tuple[Room, list[Room]]:
+def find_room(room: str, rooms: RoomSource = "builtin") -> tuple[Room, list[Room]]:
     """A room by name in a room set, or from a room file path; also the set it belongs to.
 
     Returns

@@ -97,8 +97,9 @@ class DatasetSpec:
 
     Attributes
     ----------
-    rooms : str
-        ``"builtin"`` or a folder of room JSON files.
+    rooms : str or tuple of str
+        ``"builtin"`` or a folder of room JSON files; a tuple of these mixes room sets (the
+        classes: each set's rooms in turn, in the given order).
     train_per_room, test_per_room : int
         Data sets per room; the paper's 160 / 180 over 10 rooms are 16 / 18.
     train_corruption, test_corruption : Corruption
@@ -117,7 +118,7 @@ class DatasetSpec:
         Test sets only: probability that each obstacle is removed. 0 by default.
     """
 
-    rooms: str = "builtin"
+    rooms: str | tuple[str, ...] = "builtin"
     train_per_room: int = 16
     test_per_room: int = 18
     train_corruption: Corruption = field(default_factory=lambda: Corruption(0.05, 9.0, 0.05))
@@ -193,10 +194,19 @@ class DatasetSpec:
         if "test_furniture_remove" in table:
             kwargs["test_furniture_remove"] = _number(table["test_furniture_remove"], f"{where}.test_furniture_remove", 0.0, 1.0)
         if "rooms" in table:
-            if not isinstance(table["rooms"], str) or not table["rooms"]:
-                raise InputError(f"{where}.rooms = {table['rooms']!r}: must be \"builtin\" or a folder of room files")
-            kwargs["rooms"] = table["rooms"]
+            kwargs["rooms"] = _rooms(table["rooms"], f"{where}.rooms")
         return cls(**kwargs)
+
+
+def _rooms(value: Any, where: str) -> str | tuple[str, ...]:
+    """``"builtin"``, a folder, or a list of these (a one-element list is its element, so that
+    ``["builtin"]`` and ``"builtin"`` are the same dataset)."""
+    items = value if isinstance(value, list) else [value]
+    if not items or any(not isinstance(v, str) or not v for v in items):
+        raise InputError(f'{where} = {value!r}: must be "builtin", a folder of room files, or a list of these')
+    if len(set(items)) != len(items):
+        raise InputError(f"{where} = {value!r}: names a room set twice; list each once")
+    return items[0] if len(items) == 1 else tuple(items)
 
 
 def _reject_unknown(table: Mapping[str, Any], allowed: set[str], where: str) -> None:
