@@ -300,3 +300,15 @@ def test_report_out_refuses_an_extension_it_does_not_write(tmp_path: Path, capsy
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "writes markdown only; give a path ending in .md" in err
     assert not (tmp_path / name).exists()
+
+
+def test_a_zero_connection_variant_is_named_under_the_size_plot(tmp_path: Path) -> None:
+    out = tmp_path / "results"
+    build_fixture(out)
+    con = sqlite3.connect(out / "results.sqlite")
+    with con:
+        con.execute("UPDATE results SET connections = 0, free_parameters = 8410 WHERE method = 'mlp'")
+    con.close()
+    body = section(write_report(out).read_text(encoding="utf-8"), "Cost vs accuracy")
+    assert "Not drawn on the left (0 connections: no point on a log scale): mlp hidden=32." in body
+    assert "Not drawn on the right" not in body  # every fixture variant has a preprocessing time

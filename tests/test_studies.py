@@ -285,7 +285,10 @@ def test_digits_config_reduced(tmp_path):
                   ('name = "mlp"\n', 'name = "mlp"\n\n[[method]]\nname = "kohonen"\n')]
     rows, report, out = run_reduced(tmp_path, "digits", reductions)
     ok = [r for r in rows if r["status"] == "ok"]
-    assert sorted(r["variant"] for r in ok) == ["cnn", "mlp", "rfnn 3x3 features=1", "rfnn 3x3 features=3", "rfnn 5x5"]
+    # labels name every parameter that differs from the method's default (kernel 5, patch 5, overlap 4,
+    # features 3 and max_epochs 300 are defaults)
+    assert sorted(r["variant"] for r in ok) == ["cnn epochs=15 pad_to=16", "mlp", "rfnn 3x3 features=1 overlap=2 patch=3",
+                                                "rfnn 3x3 features=3 overlap=2 patch=3", "rfnn 5x5 features=2"]
     (skipped,) = [r for r in rows if r["status"] == "skipped"]
     assert skipped["method"] == "kohonen" and "not an image method" in skipped["error"]
     for r in ok:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import sqlite3
 import sys
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Sequence
 
@@ -25,9 +26,18 @@ def _non_negative_int(text: str) -> int:
     return value
 
 
+def installed_version() -> str:
+    """The installed gslbench distribution's version (``"unknown"`` when it is not installed)."""
+    try:
+        return version("gslbench")
+    except PackageNotFoundError:
+        return "unknown"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every ``gslbench`` subcommand."""
     parser = argparse.ArgumentParser(prog="gslbench", description="Global self-localization benchmark suite")
+    parser.add_argument("--version", action="version", version=f"gslbench {installed_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     gen = sub.add_parser("generate", help="generate the data sets of a config's [dataset] table")

@@ -122,6 +122,8 @@ def cost_figure(path: Path, table: pd.DataFrame, colors: dict[str, str]) -> None
     ----------
     table : DataFrame
         Output of :func:`gslbench.benchmark.report.data.summary`. Colour = method, marker = variant.
+        A variant of unknown or 0 connections is left out on the left, one without
+        preprocessing time on the right (log scales); the caption names them.
     """
     fig = _figure(10.0, 4.8)
     left, right = fig.subplots(1, 2, sharey=True)
@@ -129,12 +131,13 @@ def cost_figure(path: Path, table: pd.DataFrame, colors: dict[str, str]) -> None
         for i, (_, r) in enumerate(g.iterrows()):
             style = dict(marker=_MARKERS[i % len(_MARKERS)], ls="none", capsize=3, color=colors.get(method, "k"))
             yerr = _err(pd.Series([r["accuracy_ci"]]))
-            if pd.notna(r["connections_max"]):
+            on_left = pd.notna(r["connections_max"]) and r["connections_min"] > 0  # log scale: 0 cannot be drawn
+            if on_left:
                 conn = (r["connections_min"] + r["connections_max"]) / 2.0
                 left.errorbar([conn], [r["accuracy_pct"]], yerr=yerr, label=r["variant"], **style)
             if r["prepare_ms"] > 0:
                 right.errorbar([r["prepare_ms"]], [r["accuracy_pct"]], yerr=yerr,
-                               label=None if pd.notna(r["connections_max"]) else r["variant"], **style)
+                               label=None if on_left else r["variant"], **style)
     # §5.2: the paper's two reference sizes.
     left.axvline(paper.RFNN4_CONNECTIONS, color="0.4", ls="--", lw=1, label="paper: RFNN 4 features (25,100)")
     left.axvline(paper.OCR_CONNECTIONS, color="0.4", ls=":", lw=1, label="paper: OCR network (133,000)")

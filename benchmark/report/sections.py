@@ -235,11 +235,17 @@ def cost(ctx: ReportContext) -> str | None:
     """Section 5: accuracy vs synapse count and vs preprocessing time, every variant."""
     if ctx.table.empty:
         return None
-    unsized = sorted(set(ctx.table.loc[ctx.table["connections_max"].isna(), "variant"]))
+    t = ctx.table
+    unsized = sorted(set(t.loc[t["connections_max"].isna(), "variant"]))
+    unconnected = sorted(set(t.loc[t["connections_min"].notna() & (t["connections_min"] <= 0), "variant"]))
+    unprepared = sorted(set(t.loc[~(t["prepare_ms"] > 0), "variant"]))
     caption = ("Accuracy on the test sets vs size (connections, log scale; dashed/dotted: the paper's RFNN 4 "
                "features and OCR network, §5.2) and vs preprocessing time per test set (log scale); one point per "
                "variant (colour: method, marker: variant), mean over seeds, bars 95 % CI."
-               + (f" Not drawn on the left (size unknown): {', '.join(unsized)}." if unsized else ""))
+               + (f" Not drawn on the left (size unknown): {', '.join(unsized)}." if unsized else "")
+               + (f" Not drawn on the left (0 connections: no point on a log scale): {', '.join(unconnected)}."
+                  if unconnected else "")
+               + (f" Not drawn on the right (no preprocessing time): {', '.join(unprepared)}." if unprepared else ""))
     front = rd.pareto(ctx.table)
     lines = ["## Cost vs accuracy", "",
              ctx.figure("cost_vs_accuracy.png", caption, lambda p: figs.cost_figure(p, ctx.table, ctx.colors))]
