@@ -238,7 +238,11 @@ def run_command(
         run_id = _record_run(store, cfg, cells, execution, backend)
         logs = RunLogs(out, run_id)
         only = f" (--method {method})" if method else ""
-        logs.line(f"start: {config} into {out}{only}, git commit {git_commit() or 'n/a'}")
+        commit = git_commit()
+        logs.line(f"start: {config} into {out}{only}, git commit {commit or 'n/a'}")
+        if commit is not None and commit.endswith("-dirty"):
+            _say(f"note: the gslbench checkout has uncommitted changes (commit {commit}); the report will say so. "
+                 "Commit first to make a report that names the code it was made from")
         plan = _plan(store, cfg, cells, run_id, logs)
         where = f"dask at {execution.scheduler}" if backend == "dask" else f"{backend}, jobs={execution.jobs}"
         counts = (f"{len(cells)} cells{only}: {plan.n_done} already done, {plan.n_skipped} skipped, "
