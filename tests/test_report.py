@@ -302,6 +302,7 @@ def test_report_out_refuses_an_extension_it_does_not_write(tmp_path: Path, capsy
     assert not (tmp_path / name).exists()
 
 
+@pytest.mark.slow
 def test_a_zero_connection_variant_is_named_under_the_size_plot(tmp_path: Path) -> None:
     out = tmp_path / "results"
     build_fixture(out)
