@@ -6,6 +6,7 @@ Exit status: 0 success, 2 bad input (one line on stderr, no traceback), 1 anythi
 from __future__ import annotations
 
 import argparse
+import os
 import sqlite3
 import sys
 from importlib.metadata import PackageNotFoundError, version
@@ -155,6 +156,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"gslbench {args.command}: error: not a gslbench results database ({exc}); "
               "choose another --out or remove the file", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader of stdout went away (`gslbench table ... | head`): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error when Python flushes
+        return 1
     except OSError as exc:  # a path the user gave cannot be read or written
         where = f" {exc.filename}" if exc.filename else ""
         print(f"gslbench {args.command}: error:{where}: {exc.strerror or exc}; check the path", file=sys.stderr)
