@@ -55,7 +55,7 @@ def test_config_folders_in_a_list_are_relative_to_the_config(tmp_path):
         [[method]]
         name = "nearest-centroid"
     """))
-    assert load_config(config).dataset.rooms == ("builtin", str((tmp_path / "rooms").resolve()))
+    assert load_config(config).source.spec.rooms == ("builtin", str((tmp_path / "rooms").resolve()))
 
 
 @pytest.mark.parametrize("value, message", [
