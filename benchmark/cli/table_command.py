@@ -30,8 +30,7 @@ from gslbench.benchmark.harness.results_reader import read_results
 from gslbench.benchmark.report import result_tables as rt
 from gslbench.benchmark.report.result_tables import accuracy, group_table, tex_escape, text_cell
 
-BY = ("method", "room", "condition")
-FORMATS = ("md", "csv", "latex")
+
 def _number(x: float, digits: int) -> str:
     return "" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:,.{digits}f}"
 
