@@ -31,8 +31,9 @@ PINNED = {
     ("paper", 0): ("rfnn features=1", 0, "976e727e6850c0b0"),
     ("paper", 1): ("rfnn features=2", 0, "f361c15d81b123da"),
     ("paper", -1): ("cnn", 4, "5fc640dc5f335bf0"),
-    ("digits", 0): ("rfnn 3x3 features=1", 0, "ce165f1ded163667"),
-    ("digits", 1): ("rfnn 3x3 features=2", 0, "e305bdcdce87f943"),
+    # labels name every non-default parameter (issue 14); the keys are main's
+    ("digits", 0): ("rfnn 3x3 features=1 max_epochs=1000 overlap=2 patch=3", 0, "ce165f1ded163667"),
+    ("digits", 1): ("rfnn 3x3 features=2 max_epochs=1000 overlap=2 patch=3", 0, "e305bdcdce87f943"),
     ("digits", -1): ("mlp", 4, "50abbe65223fa9d7"),
     ("unknown_room", 0): ("rfnn", 0, "1959fd6aeea42918"),
     ("unknown_room", 1): ("kohonen", 0, "b687c0002e735311"),

@@ -35,6 +35,30 @@ def installed_version() -> str:
         return "unknown"
 
 
+def _compare(args: argparse.Namespace) -> int:
+    from gslbench.benchmark.cli.compare_command import compare_command
+
+    return compare_command(args.a, args.b)
+
+
+def _table(args: argparse.Namespace) -> int:
+    from gslbench.benchmark.cli.table_command import table_command
+
+    return table_command(args.dirs, by=args.by, fmt=args.format, variants=args.variants)
+
+
+def _leaderboard(args: argparse.Namespace) -> int:
+    from gslbench.benchmark.cli.leaderboard_command import leaderboard_command
+
+    return leaderboard_command(args.reports, args.out)
+
+
+def _rooms(args: argparse.Namespace) -> int:
+    from gslbench.benchmark.cli.rooms_command import rooms_command
+
+    return rooms_command(args.sources)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every ``gslbench`` subcommand."""
     parser = argparse.ArgumentParser(prog="gslbench", description="Global self-localization benchmark suite")
@@ -73,6 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmp = sub.add_parser("compare", help="compare the results (predictions, accuracies; not timings) of two OUT folders")
     cmp.add_argument("a", type=Path, help="an OUT folder (or a committed report folder)")
     cmp.add_argument("b", type=Path, help="the reference to compare it with, e.g. reports/paper")
+    cmp.set_defaults(handler=_compare)
 
     table = sub.add_parser("table", help="results as a table: accuracy ± CI, cost, sets, per variant, room or condition")
     table.add_argument("dirs", nargs="+", type=Path, metavar="DIR", help="OUT folders or committed report folders")
@@ -80,14 +105,17 @@ def build_parser() -> argparse.ArgumentParser:
     table.add_argument("--format", choices=("md", "csv", "latex"), default="md", help="output format (default: md)")
     table.add_argument("--variants", choices=("best", "all"), default="best",
                        help="--by room|condition: each method's best variant (default) or every variant")
+    table.set_defaults(handler=_table)
 
     board = sub.add_parser("leaderboard", help="REPORTS/README.md: the best method of every report folder, linked")
     board.add_argument("reports", nargs="?", type=Path, default=Path("reports"), help="folder of report folders (default: reports)")
     board.add_argument("--out", type=Path, help="output markdown (default: REPORTS/README.md)")
+    board.set_defaults(handler=_leaderboard)
 
     rooms = sub.add_parser("rooms", help="list the rooms of a room set: size, obstacles, lookalikes")
     rooms.add_argument("sources", nargs="*", metavar="SOURCE",
                        help='"builtin" (default) or a folder of room files; several mix them as rooms = [...] does')
+    rooms.set_defaults(handler=_rooms)
 
     perf = sub.add_parser("perf", help="speed benchmarks, printed as ratios measured side by side")
     perf.add_argument("sections", nargs="*", help="sections to run (default: all)")
@@ -96,6 +124,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def dispatch(args: argparse.Namespace) -> int:
     """Run one parsed subcommand; return its exit status."""
+    handler = getattr(args, "handler", None)
+    if handler is not None:  # the subcommands that name their handler (set_defaults)
+        return handler(args)
     if args.command == "generate":
         from gslbench.benchmark.cli.dataset_commands import generate_command
 
@@ -121,22 +152,6 @@ def dispatch(args: argparse.Namespace) -> int:
 
         print(write_report(args.dir, args.out))
         return 0
-    if args.command == "compare":
-        from gslbench.benchmark.cli.compare_command import compare_command
-
-        return compare_command(args.a, args.b)
-    if args.command == "table":
-        from gslbench.benchmark.cli.table_command import table_command
-
-        return table_command(args.dirs, by=args.by, fmt=args.format, variants=args.variants)
-    if args.command == "leaderboard":
-        from gslbench.benchmark.cli.leaderboard_command import leaderboard_command
-
-        return leaderboard_command(args.reports, args.out)
-    if args.command == "rooms":
-        from gslbench.benchmark.cli.rooms_command import rooms_command
-
-        return rooms_command(args.sources)
     if args.command == "perf":
         from gslbench.benchmark.perf.command import perf_command
 
