@@ -347,13 +347,16 @@ def test_drift_ideas_config_reduced(tmp_path):
         'label = "+ rotation search ±45° (default)"\n', 'label = "+ rotation search ±45° (default)"\nparams = {rotation_step_deg = 15.0}\n')
     rows, report, _ = run_reduced(tmp_path, "drift_ideas", DRIFT_REDUCTIONS, text=text)
     assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows if r["status"] != "ok"]
+    # labels name every parameter that differs from driftmatch's default (issue 14), the test's coarser step too
+    step = "rotation_step_deg=15.0"
+    chain = f"default + per-leg chain leg_correction=true {step} window_legs="
     assert {r["variant"] for r in rows} == {
-        "translation-only, pooled unregistered maps", "translation-only, registered maps", "+ rotation search ±45° (default)",
-        "default, rotation search ±180°", "default + per-leg chain window_legs=2", "default + per-leg chain window_legs=4",
-        "default + per-leg chain window_legs=6"}
+        f"translation-only, pooled unregistered maps map_passes=0 rotation_range_deg=0.0 {step}",
+        f"translation-only, registered maps rotation_range_deg=0.0 {step}", f"+ rotation search ±45° (default) {step}",
+        f"default, rotation search ±180° rotation_range_deg=180.0 {step}", f"{chain}2", f"{chain}4", f"{chain}6"}
     assert {r["condition"] for r in rows} == {"test", "robustness:rotation_deg=36", "robustness:none=0"}
     assert all(r["method"] == "driftmatch" for r in rows) and len(rows) == 7 * 3
     params = {r["variant"]: json.loads(r["params"]) for r in rows}
-    assert params["translation-only, pooled unregistered maps"] == {"map_passes": 0, "rotation_range_deg": 0.0,
-                                                                   "rotation_step_deg": 15.0}
-    assert "| default + per-leg chain window_legs=6 " in report  # a row of the summary table
+    assert params[f"translation-only, pooled unregistered maps map_passes=0 rotation_range_deg=0.0 {step}"] == {
+        "map_passes": 0, "rotation_range_deg": 0.0, "rotation_step_deg": 15.0}
+    assert f"| {chain}6 " in report  # a row of the summary table
