@@ -97,8 +97,46 @@ def test_gslbench_methods_lists_each_method_with_parameters(monkeypatch, capsys)
         warnings.simplefilter("always")
         assert main(["methods"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == 1
-    name, rest = lines[0].split(maxsplit=1)
-    assert name == "rfnn" and "gslbench.methods.rfnn.classifier.RFNNClassifier" in rest
-    for param, default in method_parameters(RFNNClassifier).items():
-        assert f"{param}={default!r}" in rest
+    assert lines[0] == "rfnn  (gslbench.methods.rfnn.classifier.RFNNClassifier)"
+    params = method_parameters(RFNNClassifier)
+    listed = [line.split() for line in lines[1:] if line.startswith("    ") and not line.startswith("     ")]
+    assert [words[0] for words in listed] == list(params)  # one line per parameter, in order, then wrapped text
+    text = " ".join(" ".join(line.split()) for line in lines[1:])
+    for param, default in params.items():
+        assert f"{param} = {default!r}" in text
+    assert "patience = None None or an integer >= 1" in text
+    assert "phi = 0.5 a number in [0, 1)" in text
+
+
+def test_gslbench_methods_wraps_to_the_terminal_width(monkeypatch, capsys):
+    _fake_registry(monkeypatch, rfnn="gslbench.methods.rfnn:RFNNClassifier")
+    monkeypatch.setenv("COLUMNS", "50")
+    assert main(["methods"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert max(len(line) for line in lines[1:]) <= 50
+    assert "        None or an integer >= 1" in lines  # too narrow for two columns: the constraint on its own line
+
+
+@pytest.mark.slow  # a fresh interpreter importing scikit-learn: 1.5-6 s on a shared 2-core machine
+def test_listing_methods_imports_no_numerical_runtime():
+    """`gslbench methods` stays fast: every class loads without torch, numba or MiniSom."""
+    import subprocess
+    import sys
+
+    probe = ("import sys; from gslbench.methods.base import load_all_methods; load_all_methods(); "
+             "print([m for m in ('torch', 'numba', 'minisom') if m in sys.modules])")
+    out = subprocess.run([sys.executable, "-P", "-c", probe], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+class _LazyMethod(ImageMethod):
+    runtime_imports = ("colorsys",)
+
+
+def test_load_method_imports_the_declared_runtime_imports(monkeypatch):
+    """The harness loads a method with `load_method` before it times anything: no phase pays for an import."""
+    import sys
+
+    monkeypatch.delitem(sys.modules, "colorsys", raising=False)
+    monkeypatch.setattr(base, "method_entry_points", lambda: {"lazy": type("EP", (), {"load": lambda self: _LazyMethod})()})
+    assert load_method("lazy") is _LazyMethod and "colorsys" in sys.modules
