@@ -45,7 +45,11 @@ def test_logs_hold_skip_reasons_every_cell_and_full_tracebacks(tmp_path, capsys)
     assert f"tracebacks in {out / 'errors.log'}" in err and f"log: {out / 'run.log'}" in err
     log = (out / "run.log").read_text()
     assert log.count("skipped nearest-centroid metric=\"chebyshev\"") == 2
-    assert "metric 'chebyshev' unknown; use 'euclidean' or 'manhattan'" in log
+    con = sqlite3.connect(out / "results.sqlite")
+    reasons = {e for (e,) in con.execute("SELECT error FROM results WHERE status = 'skipped'")}
+    con.close()
+    assert len(reasons) == 1 and "chebyshev" in next(iter(reasons))
+    assert log.count(f": {next(iter(reasons))}\n") == 2  # the method's own reason, in full
     assert log.count(" failed raises-in-fit message=\"boom from the plugin\"") == 2
     assert log.count(" done nearest-centroid metric=\"euclidean\"") == 2
     errors = (out / "errors.log").read_text()
