@@ -217,6 +217,10 @@ class DataSource(ABC):
         """
         raise NotImplementedError(f"source {self.name!r} supports no robustness axis")
 
+    def at_training_corruption(self) -> "DataSource":
+        """Test sets only, at the training corruption (``[robustness] training_corruption``)."""
+        raise NotImplementedError(f"source {self.name!r} has no training corruption to test at")
+
     def row_values(self) -> dict[str, Any]:
         """This dataset's values of the :attr:`columns` and of the axis columns of :attr:`axes`."""
         return {}

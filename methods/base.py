@@ -62,11 +62,15 @@ class Synapses:
         Distinct trainable values, biases included.
     layers : dict
         Per-layer breakdown, ``{layer name: {"connections": int, "free_parameters": int}}``.
+    pruned_connections : int or None
+        Connections removed by pruning after training (not counted in ``connections``); None
+        for a method that does not prune.
     """
 
     connections: int
     free_parameters: int
     layers: dict[str, dict[str, int]] = field(default_factory=dict)
+    pruned_connections: int | None = None
 
 
 class Method(ClassifierMixin, BaseEstimator):
@@ -89,11 +93,17 @@ class Method(ClassifierMixin, BaseEstimator):
         ``{"floor_plan"}``: the harness passes the source's occupancy map to ``fit`` as
         ``floor_plan=`` (:meth:`gslbench.datasets.source.DataSource.floor_plan`), and such a
         method is an upper reference in another information regime (issue 16).
+    paired_params : tuple of str
+        The *switches*: parameters that do not change the random draws of training (e.g. a
+        recall-time search, or pruning after training). Variants of a cell that differ only in
+        them get the same ``random_state`` from the harness, so an ablation's difference is the
+        switch's effect, not the seed's.
     """
 
     parameter_constraints: ClassVar[Mapping[str, list]] = {}
     runtime_imports: ClassVar[tuple[str, ...]] = ()
     knows: ClassVar[frozenset[str]] = frozenset()
+    paired_params: ClassVar[tuple[str, ...]] = ()
 
     def prepare(self, runs: Sequence[Run]) -> Any:
         """Turn runs into this method's input ``X`` (timed as preprocessing); the same type fitted or not."""

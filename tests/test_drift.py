@@ -161,9 +161,11 @@ def test_full_rotation_search_is_exactly_rotation_invariant(small_dataset):
 
 
 @pytest.mark.slow
-def test_never_touches_true_poses(small_spec, small_dataset, tmp_path, monkeypatch):
+@pytest.mark.parametrize("params", [{}, {"leg_correction": True}, {"rotation_range_deg": 180.0}],
+                         ids=["default", "leg_correction", "rotation_180"])
+def test_never_touches_true_poses(params, small_spec, small_dataset, tmp_path, monkeypatch):
     """Through the whole harness path (cache file -> runner -> method): scrambling the true poses
-    and points in the dataset file changes no prediction and no score."""
+    and points in the dataset file changes no prediction, with every search option."""
     import gslbench.benchmark.harness.runner as runner
     import gslbench.datasets.simulator.source as rooms_source
     from gslbench.benchmark.harness.matrix import Cell, cell_key
@@ -175,8 +177,8 @@ def test_never_touches_true_poses(small_spec, small_dataset, tmp_path, monkeypat
         points_true=None if small_dataset.points_true is None else rng.normal(size=small_dataset.points_true.shape),
     )
     source = rooms_source.RoomsSource(spec=small_spec)
-    cell = Cell(source=source, method="driftmatch", params={}, variant="driftmatch",
-                key=cell_key(source, "driftmatch", {}))
+    cell = Cell(source=source, method="driftmatch", params=params, variant="driftmatch",
+                key=cell_key(source, "driftmatch", params))
     rows = []
     for name, data in (("true", small_dataset), ("scrambled", scrambled)):
         folder = tmp_path / name

@@ -92,6 +92,16 @@ def test_conditions_vary_one_axis_from_the_test_corruption():
     assert len(needed_sources(cells, rob)) == 5  # shared across cells
 
 
+def test_training_corruption_adds_one_condition_at_the_training_level():
+    conds = conditions(SOURCE, Robustness({"sonar": (0.3,)}, training_corruption=True))
+    assert [c.name for c in conds] == ["test", "robustness:sonar=0.3", "robustness:training_corruption=1",
+                                       "robustness:none=0"]
+    at = conds[2].source.spec
+    assert at.test_corruption == SPEC.train_corruption and at.train_per_room == 0 and at.seed == SPEC.seed
+    assert Robustness(training_corruption=True).to_dict()["training_corruption"] is True
+    assert "training_corruption" not in Robustness().to_dict()  # configs without it keep their key
+
+
 def test_a_cell_gives_one_timed_row_per_condition(fake_data, monkeypatch):
     use_methods(monkeypatch, **{"nearest-centroid": NearestCentroid})
     cell = make_cell("nearest-centroid", {"metric": "manhattan"})
@@ -187,3 +197,44 @@ def test_a_robustness_level_equal_to_the_test_corruption_reuses_the_test_sets(fa
     same = {k: v for k, v in rows[1].items() if k != "condition"}
     assert same == {k: v for k, v in rows[0].items() if k != "condition"}  # tested once, reported for both
     assert len(fake_data) == 3  # the cell's dataset, rotation 0, none
+
+
+class ReadsPositions(ImageMethod):
+    """A cheat: predicts each test set's room from its position in the batch (room-by-room order)."""
+
+    def fit(self, X, y):
+        self.per_room_ = int(np.bincount(np.asarray(y)).max() * SPEC.test_per_room / SPEC.train_per_room)
+        return self
+
+    def predict(self, X):
+        return np.arange(len(X)) // self.per_room_
+
+
+def test_test_sets_reach_the_method_in_a_seeded_random_order(fake_data, monkeypatch):
+    use_methods(monkeypatch, **{"reads-positions": ReadsPositions, "nearest-centroid": NearestCentroid})
+    source = RoomsSource(spec=SPEC.replace(test_per_room=20))
+    cheat = run_cell(make_cell("reads-positions", {}, source), conditions(source, None), None)[1][0]
+    assert cheat["status"] == "ok" and cheat["accuracy"] < 0.6  # 1.0 if sets came room by room; chance 1/3
+    honest = run_cell(make_cell("nearest-centroid", {}, source), conditions(source, None), None)[1][0]
+    assert json.loads(honest["y_true"]) == sorted(json.loads(honest["y_true"]))  # recorded in stored order
+    assert honest["accuracy"] >= 0.85  # and predictions put back beside their own sets
+    again = run_cell(make_cell("reads-positions", {}, source), conditions(source, None), None)[1][0]
+    assert again["y_pred"] == cheat["y_pred"]  # the order is seeded
+
+
+def test_validation_holds_out_each_rooms_last_training_runs(fake_data, monkeypatch):
+    from gslbench.datasets.simulator.source import room_split, validation_splits
+
+    train, held = validation_splits(room_split(synthetic(SPEC), "train"), 1)
+    assert list(train.labels) == [0, 0, 0, 1, 1, 1, 2, 2, 2] and list(held.labels) == [0, 1, 2]
+    full = synthetic(SPEC).runs("train")
+    assert held.runs[0] is not None and np.array_equal(held.runs[1].points, full[7].points)  # room 1's 4th run
+    use_methods(monkeypatch, **{"nearest-centroid": NearestCentroid})
+    spec = SPEC.replace(test_per_room=0)
+    source = RoomsSource(spec=spec, validation=1)
+    cell = make_cell("nearest-centroid", {}, source)
+    (row,) = run_cell(cell, conditions(source, None), None)[1]
+    assert row["dataset_key"] != spec.key()  # the held-out split is not the dataset's test split
+    assert row["status"] == "ok" and (row["n_train"], row["n_test"]) == (9, 3)
+    assert json.loads(row["y_true"]) == [0, 1, 2]
+    assert (row["test_sonar"], row["test_rotation_deg"]) == (spec.train_corruption.sonar, spec.train_corruption.rotation_deg)

@@ -12,6 +12,7 @@ from gslbench.benchmark.harness.config import parse_dataset_table
 from gslbench.datasets.characters import digitize, gross_shift
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.safe_io import atomic_write
 from gslbench.datasets.simulator.source import RoomsSource
 from gslbench.datasets.simulator.spec import DatasetSpec
 from gslbench.datasets.source import DataSource
@@ -33,6 +34,8 @@ def read_source(config: Path | None) -> DataSource:
         data = tomllib.loads(Path(config).read_text(encoding="utf-8"))
     except OSError as exc:
         raise InputError(f"{config}: cannot read the config ({exc.strerror or exc}); give an existing TOML file") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{config}: not UTF-8 text (byte {exc.start}: {exc.reason}); save the config as UTF-8") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{config}: not valid TOML ({exc})") from None
     source, seeds = parse_dataset_table(data.get("dataset", {}), Path(config))
@@ -101,8 +104,7 @@ def generate_command(config: Path | None, out: Path) -> int:
     if out.suffix != ".npz":
         raise InputError(f"--out {out}: the dataset file must end in .npz")
     dataset = source.dataset()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    dataset.save_npz(out)
+    atomic_write(out, dataset.save_npz)  # a link at --out is replaced, never written through
     origin = dataset.spec_dict().get("rooms", source.name)
     print(f"rooms ({len(dataset.rooms)}, from {origin!r}): {', '.join(dataset.rooms)}")
     print(summary_table(dataset))
@@ -115,6 +117,8 @@ def show_command(room: str, rooms: str = "builtin", config: Path | None = None, 
     """Draw a room, its trajectories, mapped points and character, without and with corruption."""
     from gslbench.benchmark.cli.show_figure import draw_room_figure
 
+    if out is not None and out.suffix.lower() != ".png":
+        raise InputError(f"--out {out}: the figure is a PNG image; give a file name ending in .png")
     spec = read_dataset_spec(config)
     path = draw_room_figure(room, rooms, spec, seed, out)
     print(f"wrote {path}")

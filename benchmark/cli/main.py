@@ -92,6 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--method", metavar="NAME", help="run only the [[method]] entries of this name")
     run.add_argument("--fail-fast", action="store_true",
                      help="stop at the first failed cell and print its full traceback (also in OUT/errors.log)")
+    run.add_argument("--wait", type=float, default=0.0, metavar="SECONDS",
+                     help="wait up to SECONDS for another run on the same OUT to finish (default: refuse at once)")
 
     rep = sub.add_parser("report", help="write the markdown report of a results directory")
     rep.add_argument("dir", type=Path)
@@ -151,7 +153,7 @@ def dispatch(args: argparse.Namespace) -> int:
 
         return run_command(
             args.config, args.out, jobs=args.jobs, scheduler=args.scheduler,
-            force=args.force, quiet=args.quiet, report=not args.no_report,
+            force=args.force, quiet=args.quiet, report=not args.no_report, wait=args.wait,
             method=args.method, fail_fast=args.fail_fast,
         )
     if args.command == "report":
@@ -174,9 +176,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as exc:
         print(f"gslbench {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except sqlite3.DatabaseError as exc:
-        print(f"gslbench {args.command}: error: not a gslbench results database ({exc}); "
-              "choose another --out or remove the file", file=sys.stderr)
+    except sqlite3.DatabaseError as exc:  # the store names its file (db_guard); this is a last resort
+        print(f"gslbench {args.command}: error: results database: {exc}; check the file and its folder "
+              "(nothing was removed)", file=sys.stderr)
         return 2
     except BrokenPipeError:  # the reader of stdout went away (`gslbench table ... | head`): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error when Python flushes
@@ -186,6 +188,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"gslbench {args.command}: error:{where}: {exc.strerror or exc}; check the path", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        print(f"gslbench {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except SystemError as exc:  # Ctrl-C inside a compiled kernel surfaces as SystemError
+        from gslbench.benchmark.harness.signals import interrupt_of
+
+        if interrupt_of(exc) is None:
+            raise
         print(f"gslbench {args.command}: interrupted", file=sys.stderr)
         return 130
 

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from gslbench.datasets.axes import AXES, CORRUPTION_AXES
+from gslbench.datasets.bounds import bounded, finite_number
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.source import DEFAULT_SOURCE, DataSource, load_all_sources, load_source, sources_supporting
 from gslbench.methods.base import load_method, method_parameters
@@ -48,6 +49,11 @@ class MethodEntry:
     params: dict[str, tuple[Any, ...]]
     label: str | None = None
 
+#: ``[robustness] training_corruption = true``: also test at the training corruption
+TRAINING_CORRUPTION_KEY = "training_corruption"
+#: its condition name
+TRAINING_CONDITION = "robustness:training_corruption=1"
+
 
 @dataclass(frozen=True)
 class Robustness:
@@ -60,9 +66,14 @@ class Robustness:
     ----------
     values : dict of str to tuple of float
         Axis name -> the values to test at (axes not swept are absent or empty).
+    training_corruption : bool
+        Also test at the training corruption (all corruption axes at once: the condition
+        ``robustness:training_corruption=1``). The paper states neither its training nor its
+        test corruption (§4), so the report sets this beside the main test condition.
     """
 
     values: Mapping[str, tuple[float, ...]] = field(default_factory=dict)
+    training_corruption: bool = False
 
     def swept(self) -> list[tuple[str, tuple[float, ...]]]:
         """(axis, values) of every swept axis, in registry order."""
@@ -71,7 +82,9 @@ class Robustness:
     def to_dict(self) -> dict[str, list[float]]:
         """The axes as lists: a corruption axis always, another only when swept (so configs
         without one keep their key)."""
-        return {a: list(self.values.get(a, ())) for a, axis in AXES.items() if axis.corruption or self.values.get(a)}
+        d: dict[str, Any] = {a: list(self.values.get(a, ())) for a, axis in AXES.items()
+                             if axis.corruption or self.values.get(a)}
+        return d | ({TRAINING_CORRUPTION_KEY: True} if self.training_corruption else {})
 
 
 @dataclass(frozen=True)
@@ -202,6 +215,8 @@ def load_config(path: str | Path) -> BenchmarkConfig:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise InputError(f"{path}: cannot read the config ({exc.strerror or exc}); give an existing TOML file") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); save the config as UTF-8") from None
     try:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -293,10 +308,13 @@ def _seeds(table: Mapping[str, Any], seed: int, where: str) -> tuple[int, ...]:
     if "seed" in table:
         raise InputError(f"{where}: [dataset] has both seed and seeds; keep one (seeds = [0, 1, ...] runs each)")
     seeds = table["seeds"]
-    if not isinstance(seeds, list) or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds):
+    if not isinstance(seeds, list):
         raise InputError(f"{where}: [dataset].seeds = {seeds!r}: must be a list of integers >= 0")
     if not seeds:
         raise InputError(f"{where}: empty matrix: [dataset].seeds is empty; give at least one seed")
+    bounded(len(seeds), f"{where}: [dataset].seeds: the number of seeds", "seeds.count")
+    for s in seeds:
+        bounded(s, f"{where}: [dataset].seeds: seed", "seed")
     if len(set(seeds)) != len(seeds):
         raise InputError(f"{where}: [dataset].seeds = {seeds!r}: repeats a seed; list each seed once")
     return tuple(seeds)
@@ -338,6 +356,7 @@ def _method(table: Mapping[str, Any], where: str) -> MethodEntry:
                 f"{where}: unknown parameter {key!r} of method {name!r}; allowed: {', '.join(allowed) or 'none'}"
             )
         value = raw[key]
+        finite_number(value, f"{where}: params.{key}")
         values = tuple(_as_value(v) for v in value) if isinstance(value, list) else (_as_value(value),)
         if not values:
             raise InputError(f"{where}: empty matrix: params.{key} = []; give at least one value")
@@ -348,7 +367,11 @@ def _method(table: Mapping[str, Any], where: str) -> MethodEntry:
 def _robustness(table: Any, source: type[DataSource], where: str) -> Robustness:
     if not isinstance(table, Mapping):
         raise InputError(f"{where} must be a table of {', '.join(AXES)}")
-    _reject_unknown(table, tuple(AXES), where, "[robustness]")
+    _reject_unknown(table, (*AXES, TRAINING_CORRUPTION_KEY), where, "[robustness]")
+    at_training = table.get(TRAINING_CORRUPTION_KEY, False)
+    if not isinstance(at_training, bool):
+        raise InputError(f"{where}.{TRAINING_CORRUPTION_KEY} = {at_training!r}: must be true (also test at the "
+                         "training corruption) or false")
     if not set(CORRUPTION_AXES) <= set(source.axes):  # the always-added no-corruption condition needs them
         raise InputError(f'{where}: source = "{source.name}" has no test corruption to vary '
                          f"(it supports {', '.join(source.axes) or 'no robustness axis'}); remove [robustness]")
@@ -356,6 +379,7 @@ def _robustness(table: Any, source: type[DataSource], where: str) -> Robustness:
     for name, axis in AXES.items():
         values = table.get(name, [])
         values = values if isinstance(values, list) else [values]
+        bounded(len(values), f"{where}.{name}: the number of values", "robustness.values")
         if values and name not in source.axes:
             supported = ", ".join(sources_supporting(name)) or "none"
             raise InputError(f'{where}.{name}: source = "{source.name}" does not support this axis '
@@ -366,7 +390,7 @@ def _robustness(table: Any, source: type[DataSource], where: str) -> Robustness:
             raise InputError(f"{where}.{name} = {values!r}: repeats a value (conditions are named "
                              f"by {', '.join(labels)}); list each value once")
         axes[name] = checked
-    return Robustness(axes)
+    return Robustness(axes, training_corruption=at_training)
 
 
 def _report(table: Any, where: str) -> ReportOptions:
@@ -383,9 +407,7 @@ def _execution(table: Any, where: str) -> Execution:
     if not isinstance(table, Mapping):
         raise InputError(f"{where} must be a table of {', '.join(EXECUTION_KEYS)}")
     _reject_unknown(table, EXECUTION_KEYS, where, "[execution]")
-    jobs = table.get("jobs", 1)
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise InputError(f"{where}.jobs = {jobs!r}: must be an integer >= 1")
+    jobs = bounded(table.get("jobs", 1), f"{where}.jobs", "jobs")
     backend = table.get("backend", "loky")
     if backend not in BACKENDS:
         raise InputError(f"{where}.backend = {backend!r}: must be one of {', '.join(BACKENDS)}")

@@ -32,9 +32,12 @@ from gslbench.datasets.axes import CORRUPTION_AXES, NONE_CONDITION, condition_na
 from gslbench.datasets.source import UNKNOWN, DataSource, Split
 from gslbench.methods.base import Method, load_method
 
-from gslbench.benchmark.harness.config import Robustness
+from gslbench.benchmark.harness.config import TRAINING_CONDITION, Robustness
 from gslbench.benchmark.harness.matrix import Cell, canonical_json
+from gslbench.benchmark.harness.operating_point import training_threshold
+from gslbench.benchmark.harness.presentation_order import restore, shuffled_order, take
 from gslbench.benchmark.harness.schema import RESULT_COLUMNS
+from gslbench.benchmark.harness.signals import quiet_worker
 
 
 @dataclass(frozen=True)
@@ -57,9 +60,10 @@ def conditions(source: DataSource, robustness: Robustness | None) -> list[Condit
     """The test conditions of every cell on ``source``.
 
     ``"test"`` first; then, if ``robustness`` is given, one condition per swept axis and value
-    with that one axis changed in the test sets (:meth:`DataSource.at_condition`), and
-    ``robustness:none=0`` (every corruption axis zero). A condition that equals the source's own
-    test sets uses them.
+    with that one axis changed in the test sets (:meth:`DataSource.at_condition`),
+    ``robustness:training_corruption=1`` when asked (:meth:`DataSource.at_training_corruption`),
+    and ``robustness:none=0`` (every corruption axis zero). A condition that equals the source's
+    own test sets uses them.
     """
     out = [Condition("test", source)]
     if robustness is None:
@@ -67,6 +71,8 @@ def conditions(source: DataSource, robustness: Robustness | None) -> list[Condit
     for axis, values in robustness.swept():
         for value in values:
             out.append(Condition(condition_name(axis, value), source.at_condition({axis: value})))
+    if robustness.training_corruption:
+        out.append(Condition(TRAINING_CONDITION, source.at_training_corruption()))
     out.append(Condition(NONE_CONDITION, source.at_condition(dict.fromkeys(CORRUPTION_AXES, 0.0))))
     return out
 
@@ -83,6 +89,7 @@ def needed_sources(cells: Sequence[Cell], robustness: Robustness | None) -> list
 # ---------------------------------------------------------------------- datasets
 def ensure_dataset(source: DataSource, cache_dir: str) -> str:
     """Generate ``source``'s dataset into ``cache_dir`` unless it is there already; return its key."""
+    quiet_worker()
     source.generate_into(Path(cache_dir))
     return source.data_key()
 
@@ -98,13 +105,18 @@ def generate_datasets(sources: Sequence[DataSource], cache_dir: Path, jobs: int)
         for source in sources:
             yield ensure_dataset(source, str(cache_dir))
         return
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(sources)), mp_context=multiprocessing.get_context("spawn"))
+    pool = ProcessPoolExecutor(max_workers=min(jobs, len(sources)), mp_context=multiprocessing.get_context("spawn"),
+                               initializer=quiet_worker)
     try:
         futures = [pool.submit(ensure_dataset, source, str(cache_dir)) for source in sources]
         for future in as_completed(futures):
             yield future.result()
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    except BaseException:  # stopped (Ctrl-C, SIGTERM) or failed: no worker may outlive the run
+        for process in list((getattr(pool, "_processes", None) or {}).values()):
+            process.kill()
+        pool.shutdown(wait=True, cancel_futures=True)  # quick: the workers are dead
+        raise
+    pool.shutdown(wait=True)
 
 
 # ---------------------------------------------------------------------- rows
@@ -181,12 +193,15 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
     """Preprocess (``prepare`` + ``prepare_fitted``, timed together) and predict (timed) a
     split's test sets with a fitted estimator.
 
-    ``accuracy`` is over the test sets of rooms the model was trained on; with ``scores``, each
-    set's top score is read after the timed ``predict``.
+    The sets are handed over in a seeded random order (:mod:`gslbench.benchmark.harness.presentation_order`),
+    never class by class; predictions and scores are recorded in the stored order. ``accuracy``
+    is over the test sets of rooms the model was trained on; with ``scores``, each set's top
+    score is read after the timed ``predict``.
     """
     y_true = split.labels
+    order = shuffled_order(cond.source.data_key(), len(y_true))
     phase.name = f"prepare({cond.name})"
-    Xt, prepare_s = split.inputs(estimator)
+    Xt, prepare_s = take(split, order).inputs(estimator)
     if getattr(type(estimator), "prepare_fitted", Method.prepare_fitted) is not Method.prepare_fitted:  # declared by the method
         phase.name = f"prepare_fitted({cond.name})"
         t0 = time.perf_counter()
@@ -198,6 +213,7 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
     predict_s = time.perf_counter() - t0
     if y_pred.shape != y_true.shape:
         raise ValueError(f"predict returned {y_pred.shape} labels for {len(y_true)} test sets")
+    y_pred = restore(y_pred, order)
     known = y_true != UNKNOWN
     out = {
         "n_test": len(y_true), "accuracy": float(np.mean(y_pred[known] == y_true[known])) if known.any() else None,
@@ -208,6 +224,7 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
     if scores:
         phase.name = f"scores({cond.name})"
         source, top = top_scores(estimator, Xt, len(y_true))
+        top = None if top is None else restore(top, order)
         out.update(score_source=source, scores=None if top is None else json.dumps([float(v) for v in top]))
     return out
 
@@ -245,6 +262,7 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
         carries the full traceback under :data:`TRACEBACK_KEY`).
     """
     phase = _Phase()
+    quiet_worker()
     try:
         cls = load_method(cell.method)
         phase.name = "load dataset"
@@ -263,6 +281,11 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
         del X
         phase.name = "synapses"
         synapses = estimator.synapses()
+        threshold = None
+        if cell.source.withheld:  # the rejection threshold, from the training sets only
+            phase.name = "operating point (cross-validation over the training sets)"
+            threshold = training_threshold(lambda: cls(**cell.estimator_params(cls)), train,
+                                           lambda est, Xs, n: top_scores(est, Xs, n)[1])
         rows = []
         tested: dict[str, dict[str, Any]] = {}  # dataset key -> its test results (a spec is tested once)
         for cond in conds:
@@ -274,9 +297,10 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
             row = _base_row(cell, cond)
             row.update(
                 tested[key], n_train=len(train), prepare_train_ms_per_set=_ms_per_set(prepare_train, len(train)),
-                train_s=train_s, status="ok",
+                train_s=train_s, status="ok", score_threshold=threshold,
                 connections=None if synapses is None else int(synapses.connections),
                 free_parameters=None if synapses is None else int(synapses.free_parameters),
+                pruned_connections=None if synapses is None else getattr(synapses, "pruned_connections", None),
             )
             rows.append(row)
         return cell.key, rows

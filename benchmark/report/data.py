@@ -30,7 +30,8 @@ from gslbench.datasets.errors import InputError
 from gslbench.datasets.source import DEFAULT_SOURCE, DataSource, load_source
 from gslbench.methods.base import load_method, method_parameters
 
-from gslbench.benchmark.harness.schema import RESULT_COLUMNS
+from gslbench.benchmark.harness.db_guard import check_typed_columns, database_errors, inspect_database
+from gslbench.benchmark.harness.schema import RESULT_COLUMNS, RUN_COLUMNS
 
 #: robustness axis -> the ``results`` column holding its test value (the axes' registry)
 AXIS_COLUMNS: dict[str, str] = {name: axis.column for name, axis in AXES.items()}
@@ -118,21 +119,25 @@ def load_report_data(results_dir: Path) -> ReportData:
     Raises
     ------
     InputError
-        If the database or its ``results`` table is missing.
+        If the database is missing, not a gslbench store, damaged, or hand-edited (a number
+        column holding text, a config that is not JSON).
     """
     db = Path(results_dir) / "results.sqlite"
     if not db.is_file():
         raise InputError(f"{db}: no results database; run `gslbench run CONFIG --out {results_dir}` first")
-    con = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
-    try:
-        tables = {row[0] for row in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-        if "results" not in tables:
-            raise InputError(f"{db}: no table 'results'; it is not a gslbench results database")
-        results = pd.read_sql("SELECT * FROM results", con)
-        runs = (pd.read_sql("SELECT * FROM runs ORDER BY started_at, run_id", con) if "runs" in tables
-                else pd.DataFrame())
-    finally:
-        con.close()
+    if inspect_database(db) is None:
+        raise InputError(f"{db}: an empty results database; run `gslbench run CONFIG --out {results_dir}` first")
+    with database_errors(db):
+        con = sqlite3.connect(f"{db.resolve().as_uri()}?mode=ro", uri=True)
+        try:
+            tables = {row[0] for row in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            results = pd.read_sql("SELECT * FROM results", con)
+            runs = (pd.read_sql("SELECT * FROM runs ORDER BY started_at, run_id", con) if "runs" in tables
+                    else pd.DataFrame())
+        finally:
+            con.close()
+    check_typed_columns(results, RESULT_COLUMNS, db, "results")
+    check_typed_columns(runs, RUN_COLUMNS, db, "runs")
     for column in RESULT_COLUMNS:  # a database written before a column existed: NULL, as the store migrates it
         if column not in results:
             results[column] = None
@@ -140,7 +145,16 @@ def load_report_data(results_dir: Path) -> ReportData:
     _fill_axis_defaults(results)
     config: dict[str, Any] = {}
     if len(runs) and isinstance(runs["config_json"].iloc[-1], str):
-        config = json.loads(runs["config_json"].iloc[-1])
+        try:
+            config = json.loads(runs["config_json"].iloc[-1])
+        except json.JSONDecodeError as exc:
+            config = None
+            reason = str(exc)
+        else:
+            reason = "not a JSON object"
+        if not isinstance(config, dict):
+            raise InputError(f"{db}: table runs, column config_json of run {runs['run_id'].iloc[-1]} is {reason}; "
+                             "the database was edited by hand: restore it or rerun into another --out")
     return ReportData(results_dir=Path(results_dir), results=results.reset_index(drop=True), runs=runs, config=config)
 
 
@@ -208,7 +222,8 @@ def summary(data: ReportData) -> pd.DataFrame:
     Columns: ``method, params, variant, seeds`` (successful), ``not_ok`` (failed or skipped seeds),
     ``accuracy_pct, accuracy_ci, misclass_pct,
     connections_min, connections_max, free_min, free_max, prepare_ms, prepare_train_ms, train_s,
-    predict_ms``. Accuracies are in percent; times are means over seeds; the prediction time per
+    predict_ms, pruned_min, pruned_max`` (connections removed by pruning; NaN when the method
+    does not prune or the results predate the column). Accuracies are in percent; times are means over seeds; the prediction time per
     set is ``1000 * predict_s / n_test``.
     """
     r = data.results
@@ -224,11 +239,13 @@ def summary(data: ReportData) -> pd.DataFrame:
             "free_min": g["free_parameters"].min(), "free_max": g["free_parameters"].max(),
             "prepare_ms": g["prepare_ms_per_set"].mean(), "prepare_train_ms": g["prepare_train_ms_per_set"].mean(),
             "train_s": g["train_s"].mean(), "predict_ms": (1000.0 * g["predict_s"] / g["n_test"]).mean(),
+            "pruned_min": g["pruned_connections"].min() if "pruned_connections" in g else math.nan,
+            "pruned_max": g["pruned_connections"].max() if "pruned_connections" in g else math.nan,
         })
     frame = pd.DataFrame(rows, columns=[
         "method", "params", "variant", "seeds", "not_ok", "accuracy_pct", "accuracy_ci", "misclass_pct",
         "connections_min", "connections_max", "free_min", "free_max", "prepare_ms", "prepare_train_ms",
-        "train_s", "predict_ms",
+        "train_s", "predict_ms", "pruned_min", "pruned_max",
     ])
     order = {m: i for i, m in enumerate(data.method_order())}
     keys = [(order.get(m, len(order)), m, params_sort_key(p)) for m, p in zip(frame["method"], frame["params"])]
@@ -308,9 +325,13 @@ def other_axes(data: ReportData, axis: str) -> dict[str, list[float]]:
 
 def clean_accuracy(data: ReportData, method: str, params: str) -> tuple[float, float]:
     """Mean accuracy (%) and CI of a variant at no test corruption (``robustness:none=0``); NaN if absent."""
+    return condition_accuracy(data, method, params, "robustness:none=0")
+
+
+def condition_accuracy(data: ReportData, method: str, params: str, condition: str) -> tuple[float, float]:
+    """Mean accuracy (%) and CI of a variant's successful rows of one condition; NaN if absent."""
     r = data.results
-    g = r[(r["method"] == method) & (r["params"] == params) & (r["condition"] == "robustness:none=0")
-          & (r["status"] == "ok")]
+    g = r[(r["method"] == method) & (r["params"] == params) & (r["condition"] == condition) & (r["status"] == "ok")]
     return mean_ci(100.0 * g["accuracy"])
 
 

@@ -16,6 +16,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from gslbench.datasets.axes import CORRUPTION_AXES
+from gslbench.datasets.safe_io import atomic_write
 from gslbench.datasets.source import Gallery
 
 from gslbench.benchmark.report import paper_figures as paper
@@ -50,7 +51,7 @@ def _figure(width: float, height: float) -> Figure:
 
 
 def _save(fig: Figure, path: Path) -> None:
-    fig.savefig(path, dpi=_DPI, format="png", metadata={"Software": None})
+    atomic_write(path, lambda f: fig.savefig(f, dpi=_DPI, format="png", metadata={"Software": None}))
 
 
 def _err(ci: pd.Series) -> np.ndarray:

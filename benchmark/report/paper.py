@@ -17,6 +17,7 @@ from typing import Any
 
 import pandas as pd
 
+from gslbench.benchmark.report import conditions
 from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report import figures as figs
 from gslbench.benchmark.report import paper_figures as paper
@@ -45,7 +46,8 @@ def sections_for(options: dict[str, Any]) -> tuple[list[Section], list[Section],
 def headline_line(ctx: ReportContext) -> str | None:
     """The headline's line on the paper's best RFNN figure."""
     sentence = paper_sentence(ctx.table)
-    return f"- **Paper:** {sentence}; see [Paper vs measured](#paper-vs-measured)." if sentence else None
+    return (f"- **Paper:** {sentence} (at the main test condition); see [Paper vs measured](#paper-vs-measured)."
+            if sentence else None)
 
 
 def _params(row: pd.Series) -> dict[str, Any]:
@@ -105,7 +107,7 @@ def paper_comparison(table: pd.DataFrame) -> pd.DataFrame:
             rows.append((f"RFNN {k} feature{'s' if k > 1 else ''} (§5)", f"better than {paper.RFNN_FLOOR_PCT:.2f} %",
                          _measured(r), _vs_floor(r)))
     rfnn = table[table["method"] == "rfnn"]
-    if len(rfnn):
+    if rfnn["variant"].nunique() > 1:  # with one architecture run, there is no best to compare
         best = rfnn.loc[rfnn["accuracy_pct"].idxmax()]
         rows.append(("Best RFNN architecture (§5)", f"{paper.RFNN_BEST_FEATURES} features", best["variant"],
                      "same" if _params(best).get("features") in (paper.RFNN_BEST_FEATURES, [paper.RFNN_BEST_FEATURES])
@@ -159,10 +161,16 @@ def paper_vs_measured(ctx: ReportContext) -> str | None:
         f"The paper reports one run on {paper.PAPER_TEST_SETS} test sets (96.67 % = 174/180, 98.89 % = 178/180: "
         "one test set is 0.56 points); we report the mean ± 95 % CI over seeds. Differences are measured − paper, "
         "in percentage points.", "",
+        *conditions.section_text(ctx),
         tables.markdown(paper_comparison(ctx.table)), "",
         "### Why our figures differ", "",
         why_differ(ctx),
     ])
+
+
+def ci_range(lo: float, hi: float) -> str:
+    """"±a to ±b" for a range of CI half-widths, or "±a" when both print the same."""
+    return f"±{lo:.2f}" if f"{lo:.2f}" == f"{hi:.2f}" else f"±{lo:.2f} to ±{hi:.2f}"
 
 
 def why_differ(ctx: ReportContext) -> str:
@@ -172,7 +180,8 @@ def why_differ(ctx: ReportContext) -> str:
     rfnn = ctx.table[ctx.table["method"] == "rfnn"]
     if len(rfnn) and rfnn["accuracy_ci"].notna().any():
         lo, hi = rfnn["accuracy_ci"].min(), rfnn["accuracy_ci"].max()
-        parts.append(f"Over seeds, the RFNN variants' 95 % CIs are ±{lo:.2f} to ±{hi:.2f} points wide, while the "
+        which = "variant's 95 % CI is" if len(rfnn) == 1 else "variants' 95 % CIs are"
+        parts.append(f"Over seeds, the RFNN {which} {ci_range(lo, hi)} points wide, while the "
                      f"paper's whole spread over 1-4 features ({paper.RFNN_FLOOR_PCT:.2f}-{paper.RFNN_BEST_PCT:.2f} %) "
                      "is 4 test sets of one run.")
     if len(ctx.costs):

@@ -14,6 +14,7 @@ import pandas as pd
 from gslbench.datasets.axes import AXES
 from gslbench.methods.base import load_method
 
+from gslbench.benchmark.report import conditions
 from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report import figures as figs
 from gslbench.benchmark.report import tables as tables
@@ -48,6 +49,8 @@ def headline(ctx: ReportContext) -> str:
         top = ctx.ranked[~plan].iloc[0] if (~plan).any() else ctx.ranked.iloc[0]
         n_test = ctx.n_test(top["method"], top["params"])
         on = f"the {n_test} test sets" if n_test else "the test sets"
+        at = conditions.test_condition_text(ctx)
+        on += f" at {at}" if at else ""
         lines.append(f"- **Best: {top['variant']}** — {pct(top['accuracy_pct'], top['accuracy_ci'])} % accuracy on "
                      f"{on} (mean ± 95 % CI over {top['seeds']} seed{'s' if top['seeds'] > 1 else ''}).")
         lines.append(f"- **Its cost:** {tables.count(top['connections_min'], top['connections_max'])} connections, "
@@ -60,6 +63,10 @@ def headline(ctx: ReportContext) -> str:
             each = " · ".join(f"{r['variant']} {pct(r['accuracy_pct'], r['accuracy_ci'])} %"
                               for _, r in ctx.best.iterrows())
             lines.append(f"- **Best of each method:** {each}.")
+        at_training = rd.condition_accuracy(ctx.data, top["method"], top["params"], "robustness:training_corruption=1")
+        if pd.notna(at_training[0]):
+            lines.append(f"- **Tested at the training corruption instead:** {top['variant']} "
+                         f"{pct(*at_training)} %.")
         if plan.any() and (~plan).any():
             ref = ctx.ranked[plan].iloc[0]
             lines.append(f"- **With the floor plan** (an upper reference, not a competitor): {ref['variant']} "

@@ -13,7 +13,12 @@ import json
 from dataclasses import dataclass, field, fields
 from typing import Any, Mapping
 
+from gslbench.datasets.bounds import bounded
 from gslbench.datasets.errors import InputError
+
+#: readings of §2.2.2's rotation corruption (the kernel codes are in ``simulator.robot``)
+ROTATION_ERRORS = ("accumulate", "per_leg", "per_run")
+ROTATION_ERROR_DEFAULT = "accumulate"
 
 
 @dataclass(frozen=True)
@@ -36,10 +41,8 @@ class Corruption:
 
     def validate(self, where: str) -> "Corruption":
         """Raise :class:`InputError` naming ``where`` if a range is out of bounds; return self."""
-        for name, lo, hi in (("sonar", 0.0, 1.0), ("rotation_deg", 0.0, 180.0), ("translation", 0.0, 1.0)):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or isinstance(value, bool) or not lo <= value <= hi:
-                raise InputError(f"{where}.{name} = {value!r}: must be a number in [{lo:g}, {hi:g}]")
+        for name in ("sonar", "rotation_deg", "translation"):
+            bounded(getattr(self, name), f"{where}.{name}", f"corruption.{name}")
         return self
 
 
@@ -116,6 +119,10 @@ class DatasetSpec:
         sets keep the room file's floor plan. 0 (the paper's static rooms, §5.3) by default.
     test_furniture_remove : float
         Test sets only: probability that each obstacle is removed. 0 by default.
+    rotation_error : {"accumulate", "per_leg", "per_run"}
+        The reading of §2.2.2's rotation corruption (:mod:`gslbench.datasets.simulator.robot`):
+        every turn's error stays in the heading (default), a fresh error per leg, or one error
+        per run.
     """
 
     rooms: str | tuple[str, ...] = "builtin"
@@ -129,11 +136,19 @@ class DatasetSpec:
     seed: int = 0
     test_furniture_shift_m: float = 0.0
     test_furniture_remove: float = 0.0
+    rotation_error: str = "accumulate"
 
     # ------------------------------------------------------------------ hashing
     def to_dict(self) -> dict[str, Any]:
-        """The spec as plain JSON-able data (nested dicts)."""
-        return dataclasses.asdict(self)
+        """The spec as plain JSON-able data (nested dicts).
+
+        ``rotation_error`` is left out at its default, ``"accumulate"``, so that the specs, cache
+        keys and cell keys of every config written before the switch existed stay the same.
+        """
+        d = dataclasses.asdict(self)
+        if d["rotation_error"] == ROTATION_ERROR_DEFAULT:
+            del d["rotation_error"]
+        return d
 
     def canonical_json(self) -> str:
         """Order-independent JSON text of the spec."""
@@ -161,6 +176,9 @@ class DatasetSpec:
 
         ``seeds`` (a list, used by the harness) is accepted and ignored here; ``seed`` sets the seed.
 
+        Every number goes through :func:`gslbench.datasets.bounds.bounded` (ranges:
+        :data:`gslbench.datasets.bounds.BOUNDS`).
+
         Raises
         ------
         InputError
@@ -173,26 +191,22 @@ class DatasetSpec:
         kwargs: dict[str, Any] = {}
         for name in ("train_corruption", "test_corruption"):
             if name in table:
-                kwargs[name] = _sub(Corruption, table[name], f"{where}.{name}").validate(f"{where}.{name}")
+                kwargs[name] = _sub(Corruption, table[name], f"{where}.{name}")
         if "sonar" in table:
-            kwargs["sonar"] = _validate_sonar(_sub(SonarSpec, table["sonar"], f"{where}.sonar"), f"{where}.sonar")
+            kwargs["sonar"] = _validate_sonar(_sub(SonarSpec, table["sonar"], f"{where}.sonar", "sonar"), f"{where}.sonar")
         if "exploration" in table:
-            kwargs["exploration"] = _validate_exploration(
-                _sub(ExplorationSpec, table["exploration"], f"{where}.exploration"), f"{where}.exploration"
-            )
-        for name in ("train_per_room", "test_per_room", "seed"):
+            kwargs["exploration"] = _sub(ExplorationSpec, table["exploration"], f"{where}.exploration", "exploration")
+        for name in ("train_per_room", "test_per_room", "seed", "start_heading_error_deg",
+                     "test_furniture_shift_m", "test_furniture_remove"):
             if name in table:
-                kwargs[name] = _int(table[name], f"{where}.{name}", minimum=0)
-        if "start_heading_error_deg" in table:
-            kwargs["start_heading_error_deg"] = _number(
-                table["start_heading_error_deg"], f"{where}.start_heading_error_deg", 0.0, 180.0
-            )
-        if "test_furniture_shift_m" in table:
-            kwargs["test_furniture_shift_m"] = _number(
-                table["test_furniture_shift_m"], f"{where}.test_furniture_shift_m", 0.0, 16.0
-            )
-        if "test_furniture_remove" in table:
-            kwargs["test_furniture_remove"] = _number(table["test_furniture_remove"], f"{where}.test_furniture_remove", 0.0, 1.0)
+                kwargs[name] = bounded(table[name], f"{where}.{name}", name)
+        if "rotation_error" in table:
+            if table["rotation_error"] not in ROTATION_ERRORS:
+                raise InputError(
+                    f"{where}.rotation_error = {table['rotation_error']!r}: must be one of "
+                    + ", ".join(f'"{m}"' for m in ROTATION_ERRORS)
+                )
+            kwargs["rotation_error"] = table["rotation_error"]
         if "rooms" in table:
             kwargs["rooms"] = _rooms(table["rooms"], f"{where}.rooms")
         return cls(**kwargs)
@@ -215,47 +229,15 @@ def _reject_unknown(table: Mapping[str, Any], allowed: set[str], where: str) -> 
         raise InputError(f"{where}: unknown key {unknown[0]!r}; allowed keys: {', '.join(sorted(allowed))}")
 
 
-def _sub(kind: type, value: Any, where: str) -> Any:
+def _sub(kind: type, value: Any, where: str, prefix: str = "corruption") -> Any:
+    """A sub-table (corruption, sonar, exploration) with every value through :func:`bounded`."""
     if not isinstance(value, Mapping):
         raise InputError(f"{where} = {value!r}: must be a table of {', '.join(f.name for f in fields(kind))}")
     _reject_unknown(value, {f.name for f in fields(kind)}, where)
-    for f in fields(kind):
-        if f.name in value and (isinstance(value[f.name], bool) or not isinstance(value[f.name], (int, float))):
-            raise InputError(f"{where}.{f.name} = {value[f.name]!r}: must be a number")
-    return kind(**{k: (int(v) if isinstance(getattr(kind(), k), int) else float(v)) for k, v in value.items()})
-
-
-def _number(value: Any, where: str, lo: float, hi: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
-        raise InputError(f"{where} = {value!r}: must be a number in [{lo:g}, {hi:g}]")
-    return float(value)
-
-
-def _int(value: Any, where: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise InputError(f"{where} = {value!r}: must be an integer >= {minimum}")
-    return value
+    return kind(**{k: bounded(v, f"{where}.{k}", f"{prefix}.{k}") for k, v in value.items()})
 
 
 def _validate_sonar(s: SonarSpec, where: str) -> SonarSpec:
-    if s.transducers < 1:
-        raise InputError(f"{where}.transducers = {s.transducers}: must be >= 1")
-    _number(s.beam_deg, f"{where}.beam_deg", 0.0, 180.0)
-    _number(s.incidence_cutoff_deg, f"{where}.incidence_cutoff_deg", 0.0, 90.0)
-    if not 0 <= s.min_range < s.max_range:
+    if not s.min_range < s.max_range:
         raise InputError(f"{where}: min_range {s.min_range} and max_range {s.max_range} must satisfy 0 <= min < max")
-    if s.sub_rays < 1:
-        raise InputError(f"{where}.sub_rays = {s.sub_rays}: must be >= 1")
     return s
-
-
-def _validate_exploration(e: ExplorationSpec, where: str) -> ExplorationSpec:
-    if e.waypoints < 0:
-        raise InputError(f"{where}.waypoints = {e.waypoints}: must be >= 0")
-    if e.min_leg_m < 0:
-        raise InputError(f"{where}.min_leg_m = {e.min_leg_m}: must be >= 0")
-    if e.fire_every_m <= 0:
-        raise InputError(f"{where}.fire_every_m = {e.fire_every_m}: must be > 0")
-    if not 0 < e.robot_radius_m <= 1.0:
-        raise InputError(f"{where}.robot_radius_m = {e.robot_radius_m}: must be in (0, 1] metres")
-    return e

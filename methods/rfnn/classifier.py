@@ -25,6 +25,8 @@ if TYPE_CHECKING:  # torch is imported when first needed, so that `gslbench meth
 
 OPTIMIZERS = ("delta_bar_delta", "rprop", "adam")
 LOSSES = ("squared", "cross_entropy")
+#: most features per region (the paper uses 1-4, §5.2): a bound on memory, 256 x 625 FEM units on 29 x 29
+MAX_FEATURES = 256
 #: the hidden units (the keys of :data:`gslbench.methods.rfnn.network.ACTIVATIONS`)
 ACTIVATIONS = ("sigmoid", "relu")
 _PAIR_NAMES = ("rows", "cols")
@@ -110,13 +112,15 @@ class RFNNClassifier(ImageMethod):
     * The error is averaged over training sets (not summed), so that the paper's initial rate
       0.003 does not depend on how many sets there are; summed over 160 sets, the 4-feature
       net saturates every output.
-    * ``kappa=0.01, phi=0.5, theta=0.7``: chosen on the training error only (default
-      dataset, seed 0, 1 and 4 features, epochs to a mean squared error of 0.002): with
-      kappa = 0.01 every phi in {0.1, 0.5, 0.9} and theta in {0.5, 0.7, 0.9} converges in
-      about 200-300 epochs; kappa = 0.03-0.1 is faster but fails for some (phi, theta);
-      kappa >= 0.3 saturates the 4-feature net for every pair; kappa <= 0.003 crawls.
-    * ``max_epochs=300``: test accuracy stops improving after about 200-300 epochs, and 300
-      epochs on the paper's 160 sets take 1-2 s on one core.
+    * ``phi=0.5, theta=0.7``: chosen on the training error only (seed 0, 1 and 4 features,
+      epochs to a mean squared error of 0.002): every phi in {0.1, 0.5, 0.9} and theta in
+      {0.5, 0.7, 0.9} converged at kappa = 0.01; kappa >= 0.3 saturated the 4-feature net.
+    * ``kappa=0.03, max_epochs=100``: chosen on the tuning seeds 90-92 by validation accuracy
+      (each room's last 4 of 16 training runs held out; ``benchmark/configs/tuning_rfnn.toml``,
+      ``reports/tuning/rfnn``): kappa 0.003 / 0.01 / 0.03 x 100-500 epochs, 1 and 3 features;
+      the highest mean over both feature counts, ties to fewer epochs. Every setting but
+      kappa 0.003 at 100 epochs lies within 2 points (two validation sets), so the choice is
+      within noise; it replaces kappa 0.01 / 300 epochs, chosen on a reported seed.
 
     Training runs torch on one thread (restoring the caller's setting afterwards): the tensors
     are small, and a second thread on cores shared with other workers made epochs 5-10 times
@@ -124,7 +128,7 @@ class RFNNClassifier(ImageMethod):
     """
 
     parameter_constraints = {
-        "features": [Integer(1), ListOf(Integer(1), min_length=1)],
+        "features": [Integer(1, MAX_FEATURES), ListOf(Integer(1, MAX_FEATURES), min_length=1)],
         "patch": [Integer(1), ListOf(Integer(1), length=2, names=_PAIR_NAMES)],
         "overlap": [Integer(0), ListOf(Integer(0), length=2, names=_PAIR_NAMES)],
         "regions": [None, ListOf(ListOf(Integer(0), length=4, names=("row0", "col0", "n_rows", "n_cols")), min_length=1)],
@@ -159,12 +163,12 @@ class RFNNClassifier(ImageMethod):
         loss: str = "squared",
         optimizer: str = "delta_bar_delta",
         learning_rate: float = 0.003,
-        kappa: float = 0.01,
+        kappa: float = 0.03,
         phi: float = 0.5,
         theta: float = 0.7,
         targets: tuple[float, float] = (0.1, 0.9),
         init_scale: float = 1.0,
-        max_epochs: int = 300,
+        max_epochs: int = 100,
         target_error: float | None = None,
         target_accuracy: float | None = None,
         patience: int | None = None,
