@@ -6,8 +6,10 @@ Exit status: 0 success, 2 bad input (one line on stderr, no traceback), 1 anythi
 from __future__ import annotations
 
 import argparse
+import os
 import sqlite3
 import sys
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Sequence
 
@@ -25,9 +27,42 @@ def _non_negative_int(text: str) -> int:
     return value
 
 
+def installed_version() -> str:
+    """The installed gslbench distribution's version (``"unknown"`` when it is not installed)."""
+    try:
+        return version("gslbench")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from gslbench.benchmark.cli.compare_command import compare_command
+
+    return compare_command(args.a, args.b)
+
+
+def _table(args: argparse.Namespace) -> int:
+    from gslbench.benchmark.cli.table_command import table_command
+
+    return table_command(args.dirs, by=args.by, fmt=args.format, variants=args.variants)
+
+
+def _leaderboard(args: argparse.Namespace) -> int:
+    from gslbench.benchmark.cli.leaderboard_command import leaderboard_command
+
+    return leaderboard_command(args.reports, args.out)
+
+
+def _rooms(args: argparse.Namespace) -> int:
+    from gslbench.benchmark.cli.rooms_command import rooms_command
+
+    return rooms_command(args.sources)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every ``gslbench`` subcommand."""
     parser = argparse.ArgumentParser(prog="gslbench", description="Global self-localization benchmark suite")
+    parser.add_argument("--version", action="version", version=f"gslbench {installed_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     gen = sub.add_parser("generate", help="generate the data sets of a config's [dataset] table")
@@ -57,12 +92,38 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--force", action="store_true", help="accept a changed config in an existing OUT; its old rows are kept beside the new ones")
     run.add_argument("--quiet", action="store_true", help="log lines instead of a progress bar")
     run.add_argument("--no-report", action="store_true", help="do not write the report at the end")
+    run.add_argument("--method", metavar="NAME", help="run only the [[method]] entries of this name")
+    run.add_argument("--fail-fast", action="store_true",
+                     help="stop at the first failed cell and print its full traceback (also in OUT/errors.log)")
     run.add_argument("--wait", type=float, default=0.0, metavar="SECONDS",
                      help="wait up to SECONDS for another run on the same OUT to finish (default: refuse at once)")
 
     rep = sub.add_parser("report", help="write the markdown report of a results directory")
     rep.add_argument("dir", type=Path)
     rep.add_argument("--out", type=Path, help="report path (default: DIR/report.md)")
+
+    cmp = sub.add_parser("compare", help="compare the results (predictions, accuracies; not timings) of two OUT folders")
+    cmp.add_argument("a", type=Path, help="an OUT folder (or a committed report folder)")
+    cmp.add_argument("b", type=Path, help="the reference to compare it with, e.g. reports/paper")
+    cmp.set_defaults(handler=_compare)
+
+    table = sub.add_parser("table", help="results as a table: accuracy ± CI, cost, sets, per variant, room or condition")
+    table.add_argument("dirs", nargs="+", type=Path, metavar="DIR", help="OUT folders or committed report folders")
+    table.add_argument("--by", choices=("method", "room", "condition"), default="method", help="rows (default: method)")
+    table.add_argument("--format", choices=("md", "csv", "latex"), default="md", help="output format (default: md)")
+    table.add_argument("--variants", choices=("best", "all"), default="best",
+                       help="--by room|condition: each method's best variant (default) or every variant")
+    table.set_defaults(handler=_table)
+
+    board = sub.add_parser("leaderboard", help="REPORTS/README.md: the best method of every report folder, linked")
+    board.add_argument("reports", nargs="?", type=Path, default=Path("reports"), help="folder of report folders (default: reports)")
+    board.add_argument("--out", type=Path, help="output markdown (default: REPORTS/README.md)")
+    board.set_defaults(handler=_leaderboard)
+
+    rooms = sub.add_parser("rooms", help="list the rooms of a room set: size, obstacles, lookalikes")
+    rooms.add_argument("sources", nargs="*", metavar="SOURCE",
+                       help='"builtin" (default) or a folder of room files; several mix them as rooms = [...] does')
+    rooms.set_defaults(handler=_rooms)
 
     perf = sub.add_parser("perf", help="speed benchmarks, printed as ratios measured side by side")
     perf.add_argument("sections", nargs="*", help="sections to run (default: all)")
@@ -71,6 +132,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def dispatch(args: argparse.Namespace) -> int:
     """Run one parsed subcommand; return its exit status."""
+    handler = getattr(args, "handler", None)
+    if handler is not None:  # the subcommands that name their handler (set_defaults)
+        return handler(args)
     if args.command == "generate":
         from gslbench.benchmark.cli.dataset_commands import generate_command
 
@@ -94,6 +158,7 @@ def dispatch(args: argparse.Namespace) -> int:
         return run_command(
             args.config, args.out, jobs=args.jobs, scheduler=args.scheduler,
             force=args.force, quiet=args.quiet, report=not args.no_report, wait=args.wait,
+            method=args.method, fail_fast=args.fail_fast,
         )
     if args.command == "report":
         from gslbench.benchmark.report.writer import write_report
@@ -119,6 +184,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"gslbench {args.command}: error: results database: {exc}; check the file and its folder "
               "(nothing was removed)", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader of stdout went away (`gslbench table ... | head`): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error when Python flushes
+        return 1
     except OSError as exc:  # a path the user gave cannot be read or written
         where = f" {exc.filename}" if exc.filename else ""
         print(f"gslbench {args.command}: error:{where}: {exc.strerror or exc}; check the path", file=sys.stderr)

@@ -25,11 +25,12 @@ from gslbench.datasets.simulator.spec import DatasetSpec
 
 from gslbench.benchmark.harness.backends import backend_name, dask_client, execute
 from gslbench.benchmark.harness.config import BenchmarkConfig, Execution, load_config
+from gslbench.benchmark.harness.logs import RunLogs
 from gslbench.benchmark.harness.matrix import Cell, expand, skip_reason
 from gslbench.benchmark.harness.progress import Progress
 from gslbench.benchmark.harness.provenance import git_commit, machine, package_versions
 from gslbench.benchmark.harness.runner import (
-    Condition, conditions, generate_datasets, needed_sources, run_cell, skipped_row,
+    TRACEBACK_KEY, Condition, conditions, generate_datasets, needed_sources, run_cell, skipped_row,
 )
 from gslbench.benchmark.harness.lock import out_lock
 from gslbench.benchmark.harness.preflight import check_datasets
@@ -107,13 +108,39 @@ def _record_run(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], exe
     return run_id
 
 
-def _plan(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: str) -> _Plan:
+class FailFast(Exception):
+    """``--fail-fast``: a cell failed; the run stops (its row and traceback are saved)."""
+
+    def __init__(self, cell: Cell, row: dict):
+        super().__init__(row["error"])
+        self.cell, self.row = cell, row
+
+
+def select_method(cells: list[Cell], cfg: BenchmarkConfig, method: str | None) -> list[Cell]:
+    """The cells of one ``[[method]]`` name (``--method``), or all of them.
+
+    Raises
+    ------
+    InputError
+        If no ``[[method]]`` of the config has that name.
+    """
+    if method is None:
+        return cells
+    chosen = [c for c in cells if c.method == method]
+    if not chosen:
+        names = ", ".join(dict.fromkeys(m.name for m in cfg.methods))
+        raise InputError(f"--method {method}: {cfg.path} has no [[method]] of that name; choose one of: {names}")
+    return chosen
+
+
+def _plan(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: str, logs: RunLogs) -> _Plan:
     """Skip the complete cells; record the ones their method declares invalid; the rest run."""
     conds: dict[str, list[Condition]] = {}
     for cell in cells:
         conds.setdefault(cell.source.data_key(), conditions(cell.source, cfg.robustness))
     wanted = {c.key: [cond.name for cond in conds[c.source.data_key()]] for c in cells}
     done = store.completed(wanted)
+    store.relabel({c.key: c.variant for c in cells if c.key in done})
     to_run, n_skipped = [], 0
     for cell in (c for c in cells if c.key not in done):
         reason = skip_reason(cell)
@@ -121,13 +148,18 @@ def _plan(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: s
             to_run.append(cell)
         else:
             store.write_cell(cell.key, [skipped_row(cell, reason)], wanted[cell.key], run_id)
+            logs.skipped(cell.variant, cell.seed, cell.key, reason)
             n_skipped += 1
     return _Plan(conds, wanted, to_run, len(done), n_skipped)
 
 
 def _run_cells(store: ResultStore, plan: _Plan, n_cells: int, cache: Path, execution: Execution,
-               run_id: str, quiet: bool) -> int:
-    """Run the planned cells, committing each as it finishes; return the number that failed."""
+               run_id: str, quiet: bool, logs: RunLogs, fail_fast: bool = False) -> int:
+    """Run the planned cells, committing each as it finishes; return the number that failed.
+
+    Each finished cell is a line of ``run.log``; a failed one's traceback goes to ``errors.log``.
+    With ``fail_fast`` the first failure raises :class:`FailFast` (after it is saved).
+    """
     if not plan.to_run:
         return 0
     progress = Progress(total=n_cells, initial=n_cells - len(plan.to_run), quiet=quiet)
@@ -140,7 +172,14 @@ def _run_cells(store: ResultStore, plan: _Plan, n_cells: int, cache: Path, execu
             store.write_cell(key, rows, plan.wanted[key], run_id)
             failed = rows[0]["status"] == "failed"
             failures += failed
-            progress.update(_label(by_key[key], rows), failed=failed)
+            cell = by_key[key]
+            if failed:
+                logs.failed(cell.variant, cell.seed, key, rows[0]["error"], rows[0].get(TRACEBACK_KEY))
+            else:
+                logs.line(f"done {_label(cell, rows)}")
+            progress.update(_label(cell, rows), failed=failed)
+            if failed and fail_fast:
+                raise FailFast(cell, rows[0])
     finally:
         progress.close()
     return failures
@@ -149,6 +188,7 @@ def _run_cells(store: ResultStore, plan: _Plan, n_cells: int, cache: Path, execu
 def run_command(
     config: Path, out: Path, *, jobs: int | None = None, scheduler: str | None = None,
     force: bool = False, quiet: bool = False, report: bool = True, wait: float = 0.0,
+    method: str | None = None, fail_fast: bool = False,
 ) -> int:
     """Run (or resume) the benchmark of ``config`` into ``out``.
 
@@ -170,11 +210,15 @@ def run_command(
         Write the report (``gslbench.benchmark.report.writer.write_report``) at the end.
     wait : float
         Seconds to wait for another run holding OUT's lock (0: refuse at once).
+    method : str, optional
+        Run only the cells of this ``[[method]]`` name.
+    fail_fast : bool
+        Stop at the first failed cell and print its full traceback (no report).
 
     Returns
     -------
     int
-        0; 1 if a cell failed (its row says why; a rerun retries it); 128 + the signal number
+        0; 1 if a cell failed (its row says why, ``OUT/errors.log`` its traceback; a rerun retries it); 128 + the signal number
         if Ctrl-C or SIGTERM stopped it (finished cells and the CSV are saved).
 
     Raises
@@ -186,7 +230,7 @@ def run_command(
     started = time.perf_counter()
     cfg = load_config(config)
     execution = effective_execution(cfg, jobs, scheduler)
-    cells = expand(cfg)
+    cells = select_method(expand(cfg), cfg, method)
     # before anything is written: bad room files, work that cannot fit
     specs = [spec for s in needed_sources(cells, cfg.robustness) if isinstance(spec := getattr(s, "spec", None), DatasetSpec)]
     check_datasets(specs, execution.jobs, str(cfg.path))  # the simulated sources' specs
@@ -194,7 +238,7 @@ def run_command(
     backend = backend_name(execution.backend, execution.jobs)
     try:
         with stop_on_signals():
-            return _run(cfg, cells, execution, backend, out, force, quiet, report, wait, started)
+            return _run(cfg, cells, execution, backend, out, force, quiet, report, wait, started, method, fail_fast)
     except (KeyboardInterrupt, SystemError) as exc:  # Ctrl-C or SIGTERM: the CSV is exported, the workers are gone
         stop = interrupt_of(exc)
         if stop is None:
@@ -206,7 +250,8 @@ def run_command(
 
 
 def _run(cfg: BenchmarkConfig, cells: list[Cell], execution: Execution, backend: str, out: Path, force: bool,
-         quiet: bool, report: bool, wait: float, started: float) -> int:
+         quiet: bool, report: bool, wait: float, started: float, method: str | None = None,
+         fail_fast: bool = False) -> int:
     with ExitStack() as stack:
         if backend == "dask":  # before anything is written: an unreachable scheduler is bad input
             stack.enter_context(dask_client(execution.scheduler))
@@ -218,22 +263,44 @@ def _run(cfg: BenchmarkConfig, cells: list[Cell], execution: Execution, backend:
         store = stack.enter_context(ResultStore(out))
         _check_same_config(store, cfg, out, force)
         run_id = _record_run(store, cfg, cells, execution, backend)
-        plan = _plan(store, cfg, cells, run_id)
+        logs = RunLogs(out, run_id)
+        only = f" (--method {method})" if method else ""
+        commit = git_commit()
+        logs.line(f"start: {cfg.path} into {out}{only}, git commit {commit or 'n/a'}")
+        if commit is not None and commit.endswith("-dirty"):
+            _say(f"note: the gslbench checkout has uncommitted changes (commit {commit}); the report will say so. "
+                 "Commit first to make a report that names the code it was made from")
+        plan = _plan(store, cfg, cells, run_id, logs)
         where = f"dask at {execution.scheduler}" if backend == "dask" else f"{backend}, jobs={execution.jobs}"
-        _say(
-            f"{len(cells)} cells: {plan.n_done} already done, {plan.n_skipped} skipped, "
-            f"{len(plan.to_run)} to run ({where})"
-        )
+        counts = (f"{len(cells)} cells{only}: {plan.n_done} already done, {plan.n_skipped} skipped, "
+                  f"{len(plan.to_run)} to run ({where})")
+        logs.line(counts)
+        _say(counts + (f"; skip reasons in {logs.run_log}" if plan.n_skipped else ""))
         try:
             _generate(cfg, plan.to_run, out / "cache", execution, quiet)
-            failures = _run_cells(store, plan, len(cells), out / "cache", execution, run_id, quiet)
+            failures = _run_cells(store, plan, len(cells), out / "cache", execution, run_id, quiet, logs, fail_fast)
+        except FailFast as stop:
+            _fail_fast_stop(stop, logs)
+            return 1
         finally:
             n_rows = store.export_csv(out / CSV_NAME)
         store.finish_run(run_id, time.perf_counter() - started)
-    _say(f"{out / CSV_NAME}: {n_rows} rows; {failures} failed cells in this run" + ("; rerun to retry them" if failures else ""))
+        logs.line(f"finished: {n_rows} rows in {CSV_NAME}; {failures} failed cells in this run")
+    tracebacks = f" (tracebacks in {logs.errors_log})" if failures else ""
+    _say(f"{out / CSV_NAME}: {n_rows} rows; {failures} failed cells in this run"
+         + (f"; rerun to retry them{tracebacks}" if failures else ""))
+    _say(f"log: {logs.run_log}")
     if report:
         _write_report(out)
     return 1 if failures else 0
+
+
+def _fail_fast_stop(stop: FailFast, logs: RunLogs) -> None:
+    """Print the failed cell and its full traceback; the run stops without a report."""
+    logs.line(f"stopped by --fail-fast at {stop.cell.variant} seed={stop.cell.seed}")
+    _say(f"--fail-fast: {stop.cell.variant} seed={stop.cell.seed} failed: {stop.row['error']}")
+    print(stop.row.get(TRACEBACK_KEY) or "(no traceback recorded)", file=sys.stderr, end="", flush=True)
+    _say(f"traceback also in {logs.errors_log}; log: {logs.run_log}; fix it and rerun the same command to resume")
 
 
 def _write_report(out: Path) -> None:

@@ -17,7 +17,7 @@ _KEY_COLUMNS: dict[str, str] = {
     "condition": "TEXT NOT NULL",         # "test", or "robustness:<axis>=<value>" (axis: one of AXES, or none)
     "method": "TEXT NOT NULL",            # registered name
     "params": "TEXT NOT NULL",            # canonical JSON of the method params (sorted keys)
-    "variant": "TEXT NOT NULL",           # readable label, e.g. "rfnn features=3"
+    "variant": "TEXT NOT NULL",           # label: every expanded or non-default param, e.g. "rfnn max_epochs=60"
     "seed": "INTEGER NOT NULL",
     "dataset_key": "TEXT NOT NULL",       # DataSource.data_key() of the data the row was tested on
 }

@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import re
 from pathlib import Path
+
 from gslbench.benchmark.report import buildings as buildings
 from gslbench.benchmark.report import paper as paper
 from gslbench.benchmark.report import sections as sections
@@ -21,7 +22,12 @@ from gslbench.benchmark.report import studies as studies
 from gslbench.benchmark.report.context import ReportContext, Section
 from gslbench.benchmark.report.data import load_report_data
 from gslbench.benchmark.report.gallery import samples
+from gslbench.datasets.errors import InputError
+from gslbench.benchmark.report.per_room import per_room
 from gslbench.datasets.safe_io import safe_mkdir, write_text
+
+#: the file names the report may have: it is markdown, whatever the name says
+REPORT_SUFFIXES = (".md",)
 
 #: The report's sections, in order (the paper's join after the summary and after the studies).
 SECTIONS: list[Section] = [
@@ -34,6 +40,7 @@ SECTIONS: list[Section] = [
     studies.unknown_room,
     sections.cost,
     sections.confusion,
+    per_room,
     samples,
     sections.missing_failed,
     sections.run_facts,
@@ -80,11 +87,15 @@ def write_report(results_dir: Path, out: Path | None = None) -> Path:
     Raises
     ------
     InputError
-        If ``results_dir`` holds no results database, or a folder on the way is a symbolic link.
+        If ``results_dir`` holds no results database, ``out`` does not end in ``.md``, or a
+        folder on the way is a symbolic link.
     """
     results_dir = Path(results_dir)
     root = results_dir if out is None else Path(out).parent  # the folder the report may be written in
     out = Path(out) if out is not None else results_dir / "report.md"
+    if out.suffix.lower() not in REPORT_SUFFIXES:
+        raise InputError(f"--out {out}: gslbench report writes markdown only; give a path ending in .md "
+                         "(convert it afterwards, e.g. with pandoc, for other formats)")
     data = load_report_data(results_dir)
     figures_dir = results_dir / "figures"
     safe_mkdir(out.parent, root)

@@ -219,18 +219,24 @@ class RoomsSource(DataSource):
 
 # ---------------------------------------------------------------------- helpers
 def resolve_rooms(spec: DatasetSpec, config_dir: Path, where: str) -> DatasetSpec:
-    """A rooms folder is relative to the config file's folder; it must exist."""
-    if spec.rooms == "builtin":
-        return spec
-    folder = Path(spec.rooms).expanduser()
-    if not folder.is_absolute():
-        folder = (config_dir / folder).resolve()
-    if not folder.is_dir():
-        raise InputError(
-            f"{where}.rooms = {spec.rooms!r}: no such folder ({folder}); "
-            'give "builtin" or a folder of room JSON files (relative to the config file)'
-        )
-    return spec.replace(rooms=str(folder))
+    """A rooms folder is relative to the config file's folder; it must exist (each one of a
+    list of room sets too)."""
+    sources = spec.rooms if isinstance(spec.rooms, tuple) else (spec.rooms,)
+    resolved = []
+    for source in sources:
+        if source == "builtin":
+            resolved.append(source)
+            continue
+        folder = Path(source).expanduser()
+        if not folder.is_absolute():
+            folder = (config_dir / folder).resolve()
+        if not folder.is_dir():
+            raise InputError(
+                f"{where}.rooms = {source!r}: no such folder ({folder}); "
+                'give "builtin" or a folder of room JSON files (relative to the config file)'
+            )
+        resolved.append(str(folder))
+    return spec.replace(rooms=tuple(resolved) if isinstance(spec.rooms, tuple) else resolved[0])
 
 
 def _unknown_rooms(value: Any, spec: DatasetSpec, where: str) -> tuple[str, ...]:
