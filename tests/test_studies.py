@@ -300,9 +300,11 @@ def test_digits_config_reduced(tmp_path):
     rows, report, out = run_reduced(tmp_path, "digits", reductions)
     ok = [r for r in rows if r["status"] == "ok"]
     # labels name every parameter that differs from the method's default (kernel 5, patch 5, overlap 4,
-    # features 3 and max_epochs 300 are defaults)
-    assert sorted(r["variant"] for r in ok) == ["cnn epochs=15 pad_to=16", "mlp", "rfnn 3x3 features=1 overlap=2 patch=3",
-                                                "rfnn 3x3 features=3 overlap=2 patch=3", "rfnn 5x5 features=2"]
+    # features 3 are defaults; max_epochs is 100 since issue 12)
+    assert sorted(r["variant"] for r in ok) == ["cnn epochs=15 pad_to=16", "mlp",
+                                                "rfnn 3x3 features=1 max_epochs=300 overlap=2 patch=3",
+                                                "rfnn 3x3 features=3 max_epochs=300 overlap=2 patch=3",
+                                                "rfnn 5x5 features=2 max_epochs=300"]
     (skipped,) = [r for r in rows if r["status"] == "skipped"]
     assert skipped["method"] == "kohonen" and "not an image method" in skipped["error"]
     for r in ok:
