@@ -28,6 +28,7 @@ ROWS = {
     "Kohonen + fine shifting + pruning": ("paper", "kohonen", [{"fine_shift": True, "prune_dormant": True}]),
     "MLP (841-100-10)": ("paper", "mlp", [{}]),
     "CNN (LeNet-1-like)": ("paper", "cnn", [{}]),
+    "scancontext": ("paper", "scancontext", [{}]),
     "**driftmatch**": ("drift", "driftmatch", [{}]),
 }
 NUMBER = r"-?\d[\d,]*(?:\.\d+)?"
