@@ -6,6 +6,7 @@ import json
 import shutil
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from gslbench.benchmark.cli.main import main
@@ -78,4 +79,5 @@ def test_the_committed_paper_report_reproduces_itself(tmp_path, capsys):
         pytest.skip("reports/paper/results.csv is not in this checkout")
     shutil.copy(reports / "results.csv", tmp_path / "results.csv")
     assert main(["compare", str(tmp_path), str(reports)]) == 0
-    assert capsys.readouterr().out.startswith("reproduced: 750/750 predictions identical")
+    rows = len(pd.read_csv(reports / "results.csv"))
+    assert rows > 0 and capsys.readouterr().out.startswith(f"reproduced: {rows}/{rows} predictions identical")

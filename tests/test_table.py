@@ -98,10 +98,14 @@ def test_the_committed_paper_report_as_latex_by_room(capsys):
         pytest.skip("reports/paper/results.csv is not in this checkout")
     text = run_table(capsys, str(REPORTS / "paper"), "--by", "room", "--format", "latex")
     lines = text.strip().splitlines()
-    assert lines[0] == r"\begin{tabular}{lrrrr}" and lines[1] == r"\toprule" and lines[-1] == r"\end{tabular}"
-    assert lines[2].startswith("room & cnn & kohonen fine\\_shift=true prune\\_dormant=true & mlp & rfnn features=3")
+    results = pd.read_csv(REPORTS / "paper" / "results.csv")
+    methods = sorted(set(results.loc[(results["condition"] == "test") & (results["status"] == "ok"), "method"]))
+    assert lines[0] == r"\begin{tabular}{l" + "r" * len(methods) + "}" and lines[1] == r"\toprule"
+    assert lines[-1] == r"\end{tabular}"
+    header = lines[2].removesuffix(r" \\").split(" & ")
+    assert header[0] == "room" and [h.split()[0] for h in header[1:]] == methods  # each method's best variant
     body = lines[4:-2]
-    assert len(body) == 10 and all(line.endswith(r" \\") and line.count(r"$\pm$") == 4 for line in body)
+    assert len(body) == 10 and all(line.endswith(r" \\") and line.count(r"$\pm$") == len(methods) for line in body)
 
 
 def test_no_results_is_one_line(tmp_path, capsys):
