@@ -16,7 +16,6 @@ from gslbench.datasets.buildings.generate import classes
 from gslbench.datasets.buildings.simulate import BuildingRoomModel
 from gslbench.datasets.buildings.spec import BuildingsSpec
 from gslbench.datasets.errors import InputError
-from gslbench.datasets.characters import IMAGE_SHAPE, SPACE_HEIGHT_M, SPACE_WIDTH_M, room_character
 from gslbench.datasets.simulator.corruption import stream_keys
 from gslbench.datasets.simulator.generate import SPLIT_IDS, simulate_run
 from gslbench.datasets.simulator.spec import Corruption
@@ -81,7 +80,7 @@ def draw_building_figure(building: Building, out: Path | None) -> Path:
 
 def draw_building_room_figure(spec: BuildingsSpec, building: Building, room: BuildingRoom, out: Path | None) -> Path:
     """One room's test-style run without and with the spec's test corruption (module docstring)."""
-    from gslbench.benchmark.cli.show_figure import to_true_frame
+    from gslbench.benchmark.cli.show_figure import draw_run_panels
 
     plt = _pyplot()
     sim = spec.simulation
@@ -96,30 +95,8 @@ def draw_building_room_figure(spec: BuildingsSpec, building: Building, room: Bui
     fig, axes = plt.subplots(2, 2, figsize=(11, 9.5), gridspec_kw={"width_ratios": [1.25, 1]})
     for row, (label, corruption) in enumerate([("no corruption", Corruption()), ("test corruption", sim.test_corruption)]):
         run = simulate_run(model, keys, corruption, sim)
-        ax = axes[row, 0]
-        ax.plot(segs[:, [0, 2]].T, segs[:, [1, 3]].T, color="black", lw=1.0, zorder=1)
-        pts = to_true_frame(run, run.points)
-        ax.scatter(*pts.T, s=2, color="tab:blue", alpha=0.5, lw=0, label="mapped points", zorder=2)
-        ax.plot(*run.poses_true[:, :2].T, color="tab:green", lw=1.2, label="true trajectory", zorder=3)
-        ax.plot(*to_true_frame(run, run.poses_dr[:, :2]).T, color="tab:red", lw=1.2, ls="--", label="dead reckoning", zorder=3)
-        ax.plot(*run.poses_true[0, :2], "o", color="black", ms=5, zorder=4, label="start")
-        ax.plot(*run.poses_true[run.sw_firing, :2], "v", color="tab:purple", ms=7, zorder=4, label="south-west leg end")
-        ax.set_xlim(x0 - pad, x1 + pad)
-        ax.set_ylim(y0 - pad, y1 + pad)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x (m, east)")
-        ax.set_ylabel("y (m, north)")
-        c = f"C_s = {corruption.sonar:g}, C_r = {corruption.rotation_deg:g}°, C_t = {corruption.translation:g}"
-        ax.set_title(f"{label}: {c}\n{len(run.points)} points, {len(run.poses_true)} firings", fontsize=10)
-        if row == 0:
-            ax.legend(loc="upper right", fontsize=7, framealpha=0.9, markerscale=2)
-        image, dropped = room_character(run.points)
-        ax = axes[row, 1]
-        ax.imshow(image, origin="lower", cmap="Greys", extent=(0, SPACE_WIDTH_M, 0, SPACE_HEIGHT_M), interpolation="nearest")
-        ax.set_xticks(np.linspace(0, SPACE_WIDTH_M, IMAGE_SHAPE[1] + 1), minor=True)
-        ax.set_yticks(np.linspace(0, SPACE_HEIGHT_M, IMAGE_SHAPE[0] + 1), minor=True)
-        ax.grid(which="minor", color="0.85", lw=0.4)
-        ax.set_title(f"29 x 29 character (gross shifted): {int(image.sum())} pixels lit, {dropped} dropped", fontsize=10)
+        axes[row, 0].plot(segs[:, [0, 2]].T, segs[:, [1, 3]].T, color="black", lw=1.0, zorder=1)
+        draw_run_panels(axes[row], run, label, corruption, (x0 - pad, x1 + pad), (y0 - pad, y1 + pad), legend=row == 0)
     fig.suptitle(f"{room.name} ({room.size_m[0]:.1f} m x {room.size_m[1]:.1f} m, doors {spec.doors}, "
                  f"test furniture {spec.test_furniture}, seed {sim.seed})")
     fig.tight_layout()

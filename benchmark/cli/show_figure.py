@@ -59,33 +59,10 @@ def draw_room_figure(room_name: str, rooms: str, spec: DatasetSpec, seed: int, o
     hi = room.boundary.max(axis=0) + 0.08 * bx.max()
     for row, (label, corruption) in enumerate(cases):
         run = simulate_run(model, keys, corruption, spec)
-        ax = axes[row, 0]
-        _draw_room(ax, room)
-        pts = to_true_frame(run, run.points)
-        ax.scatter(*pts.T, s=2, color="tab:blue", alpha=0.5, lw=0, label="mapped points", zorder=2)
-        ax.plot(*run.poses_true[:, :2].T, color="tab:green", lw=1.2, label="true trajectory", zorder=3)
-        ax.plot(*to_true_frame(run, run.poses_dr[:, :2]).T, color="tab:red", lw=1.2, ls="--", label="dead reckoning", zorder=3)
-        ax.plot(*run.poses_true[0, :2], "o", color="black", ms=5, zorder=4, label="start")
-        sw = run.poses_true[run.sw_firing, :2]
-        ax.plot(*sw, "v", color="tab:purple", ms=7, zorder=4, label="south-west leg end")
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
-        ax.set_aspect("equal")
-        ax.set_xlabel("x (m, east)")
-        ax.set_ylabel("y (m, north)")
-        title = f"C_s = {corruption.sonar:g}, C_r = {corruption.rotation_deg:g}°, C_t = {corruption.translation:g}"
-        ax.set_title(f"{label}: {title}\n{len(run.points)} points, {len(run.poses_true)} firings", fontsize=10)
-        if row == 0:
-            ax.legend(loc="upper right", fontsize=7, framealpha=0.9, markerscale=2)
-        image, dropped = room_character(run.points)
-        ax = axes[row, 1]
-        ax.imshow(image, origin="lower", cmap="Greys", extent=(0, SPACE_WIDTH_M, 0, SPACE_HEIGHT_M), interpolation="nearest")
-        ax.set_xticks(np.linspace(0, SPACE_WIDTH_M, IMAGE_SHAPE[1] + 1), minor=True)
-        ax.set_yticks(np.linspace(0, SPACE_HEIGHT_M, IMAGE_SHAPE[0] + 1), minor=True)
-        ax.grid(which="minor", color="0.85", lw=0.4)
-        ax.set_title(f"29 x 29 character (gross shifted): {int(image.sum())} pixels lit, {dropped} dropped", fontsize=10)
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
+        _draw_room(axes[row, 0], room)
+        draw_run_panels(axes[row], run, label, corruption, (lo[0], hi[0]), (lo[1], hi[1]), legend=row == 0)
+        axes[row, 1].set_xlabel("x (m)")
+        axes[row, 1].set_ylabel("y (m)")
     fig.suptitle(f"room {room.name!r} (seed {seed}, sonar {spec.sonar.transducers} x {spec.sonar.beam_deg:g}° cone)")
     fig.tight_layout()
     # the default name comes from the room's name, made a plain file name in the current folder
@@ -93,3 +70,35 @@ def draw_room_figure(room_name: str, rooms: str, spec: DatasetSpec, seed: int, o
     atomic_write(path, lambda f: fig.savefig(f, dpi=110, format="png"), root=path.parent if out is not None else Path.cwd())
     plt.close(fig)
     return path
+
+
+def draw_run_panels(axes_row, run: SimulatedRun, label: str, corruption: Corruption,
+                    xlim: tuple[float, float], ylim: tuple[float, float], legend: bool) -> None:
+    """One row of a room figure, after its walls are drawn on ``axes_row[0]``.
+
+    Left: the mapped points, the true and dead-reckoned trajectories (in the true frame), the
+    start and the end of the south-west leg; right: the gross-shifted 29 x 29 character.
+    """
+    ax = axes_row[0]
+    pts = to_true_frame(run, run.points)
+    ax.scatter(*pts.T, s=2, color="tab:blue", alpha=0.5, lw=0, label="mapped points", zorder=2)
+    ax.plot(*run.poses_true[:, :2].T, color="tab:green", lw=1.2, label="true trajectory", zorder=3)
+    ax.plot(*to_true_frame(run, run.poses_dr[:, :2]).T, color="tab:red", lw=1.2, ls="--", label="dead reckoning", zorder=3)
+    ax.plot(*run.poses_true[0, :2], "o", color="black", ms=5, zorder=4, label="start")
+    ax.plot(*run.poses_true[run.sw_firing, :2], "v", color="tab:purple", ms=7, zorder=4, label="south-west leg end")
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m, east)")
+    ax.set_ylabel("y (m, north)")
+    title = f"C_s = {corruption.sonar:g}, C_r = {corruption.rotation_deg:g}°, C_t = {corruption.translation:g}"
+    ax.set_title(f"{label}: {title}\n{len(run.points)} points, {len(run.poses_true)} firings", fontsize=10)
+    if legend:
+        ax.legend(loc="upper right", fontsize=7, framealpha=0.9, markerscale=2)
+    image, dropped = room_character(run.points)
+    ax = axes_row[1]
+    ax.imshow(image, origin="lower", cmap="Greys", extent=(0, SPACE_WIDTH_M, 0, SPACE_HEIGHT_M), interpolation="nearest")
+    ax.set_xticks(np.linspace(0, SPACE_WIDTH_M, IMAGE_SHAPE[1] + 1), minor=True)
+    ax.set_yticks(np.linspace(0, SPACE_HEIGHT_M, IMAGE_SHAPE[0] + 1), minor=True)
+    ax.grid(which="minor", color="0.85", lw=0.4)
+    ax.set_title(f"29 x 29 character (gross shifted): {int(image.sum())} pixels lit, {dropped} dropped", fontsize=10)
