@@ -16,10 +16,9 @@ An instance is one configured dataset at one seed (a frozen value: picklable, ha
 from __future__ import annotations
 
 import time
-import warnings
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from importlib.metadata import EntryPoint, entry_points
+from importlib.metadata import EntryPoint
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 
@@ -27,6 +26,7 @@ import numpy as np
 
 from gslbench.datasets.dataset import Run
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.registry import load_each, load_registered, registered
 
 if TYPE_CHECKING:
     from gslbench.datasets.dataset import Dataset
@@ -290,8 +290,7 @@ class DataSource(ABC):
 # ---------------------------------------------------------------------- registry
 def source_entry_points() -> dict[str, EntryPoint]:
     """Registered data sources by name (not imported yet), sorted by name."""
-    eps = entry_points(group=ENTRY_POINT_GROUP)
-    return {ep.name: ep for ep in sorted(eps, key=lambda e: e.name)}
+    return registered(ENTRY_POINT_GROUP)
 
 
 def load_source(name: str) -> type[DataSource]:
@@ -302,21 +301,12 @@ def load_source(name: str) -> type[DataSource]:
     KeyError
         If no source of that name is registered (the message lists the known names).
     """
-    eps = source_entry_points()
-    if name not in eps:
-        raise KeyError(f"unknown data source {name!r}; registered sources: {', '.join(eps) or 'none'}")
-    return eps[name].load()
+    return load_registered(source_entry_points(), name, "data source", "sources")
 
 
 def load_all_sources() -> dict[str, type[DataSource]]:
     """Every registered source that imports; each broken plugin gives one warning naming it."""
-    loaded = {}
-    for name, ep in source_entry_points().items():
-        try:
-            loaded[name] = ep.load()
-        except Exception as exc:  # noqa: BLE001 -- a broken plugin must not stop the others
-            warnings.warn(f"gslbench data source plugin {name!r} ({ep.value}) failed to load: {exc}", stacklevel=2)
-    return loaded
+    return load_each(source_entry_points(), "data source")
 
 
 def sources_supporting(axis: str) -> list[str]:

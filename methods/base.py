@@ -31,9 +31,8 @@ from __future__ import annotations
 
 import importlib
 import inspect
-import warnings
 from dataclasses import dataclass, field
-from importlib.metadata import EntryPoint, entry_points
+from importlib.metadata import EntryPoint
 from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
@@ -42,6 +41,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from gslbench.datasets.characters import IMAGE_SHAPE, gross_shift, room_character
 from gslbench.datasets.dataset import Run
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.registry import load_each, load_registered, registered
 from gslbench.methods.constraints import validate_params
 
 ENTRY_POINT_GROUP = "gslbench.methods"
@@ -173,8 +173,7 @@ class CloudMethod(Method):
 # ---------------------------------------------------------------------- registry
 def method_entry_points() -> dict[str, EntryPoint]:
     """Registered methods by name (not imported yet), sorted by name."""
-    eps = entry_points(group=ENTRY_POINT_GROUP)
-    return {ep.name: ep for ep in sorted(eps, key=lambda e: e.name)}
+    return registered(ENTRY_POINT_GROUP)
 
 
 def load_method(name: str) -> type[Method]:
@@ -185,10 +184,7 @@ def load_method(name: str) -> type[Method]:
     KeyError
         If no method of that name is registered (the message lists the known names).
     """
-    eps = method_entry_points()
-    if name not in eps:
-        raise KeyError(f"unknown method {name!r}; registered methods: {', '.join(eps) or 'none'}")
-    cls = eps[name].load()
+    cls = load_registered(method_entry_points(), name, "method", "methods")
     for module in getattr(cls, "runtime_imports", ()):
         importlib.import_module(module)
     return cls
@@ -196,13 +192,7 @@ def load_method(name: str) -> type[Method]:
 
 def load_all_methods() -> dict[str, type[Method]]:
     """Every method that imports (without its runtime imports); each broken plugin gives one warning naming it."""
-    loaded: dict[str, type[Method]] = {}
-    for name, ep in method_entry_points().items():
-        try:
-            loaded[name] = ep.load()
-        except Exception as exc:  # noqa: BLE001 -- a broken plugin must not stop the others
-            warnings.warn(f"gslbench method plugin {name!r} ({ep.value}) failed to load: {exc}", stacklevel=2)
-    return loaded
+    return load_each(method_entry_points(), "method")
 
 
 def method_parameters(cls: type) -> dict[str, Any]:

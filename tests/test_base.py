@@ -12,6 +12,7 @@ import pytest
 import gslbench.methods.base as base
 from gslbench.benchmark.cli.main import main
 from gslbench.datasets.characters import room_character
+from gslbench.datasets import registry
 from gslbench.datasets.dataset import Run
 from gslbench.methods.base import CloudMethod, ImageMethod, Synapses, load_all_methods, load_method, method_parameters
 from gslbench.methods.rfnn.classifier import RFNNClassifier
@@ -20,9 +21,9 @@ BUILTIN = {"rfnn", "kohonen", "mlp", "cnn"}
 
 
 def _fake_registry(monkeypatch, **values: str) -> None:
-    """Make ``gslbench.methods.base`` see only these entry points (name -> "module:attr")."""
+    """Make the method registry see only these entry points (name -> "module:attr")."""
     eps = [EntryPoint(name=n, value=v, group=base.ENTRY_POINT_GROUP) for n, v in values.items()]
-    monkeypatch.setattr(base, "entry_points", lambda group: [ep for ep in eps if ep.group == group])
+    monkeypatch.setattr(registry, "entry_points", lambda group: [ep for ep in eps if ep.group == group])
 
 
 def _run(points: np.ndarray) -> Run:
