@@ -290,8 +290,17 @@ def test_per_room_accuracy_equals_an_independent_count(clean_report: tuple[Path,
                 label = json.loads(rooms).index(room)
                 pairs = [(t, p) for t, p in zip(json.loads(y_true), json.loads(y_pred)) if t == label]
                 per_seed.append(100.0 * sum(t == p for t, p in pairs) / len(pairs))
-            mean = sum(per_seed) / len(per_seed)
-            assert close_to_printed(row[variant].split(" ± ")[0], mean), (variant, room)
+            printed = row[variant]
+            if " [" in printed:  # too few seeds for a t-interval: the pooled share, Wilson bounds
+                share, bounds = printed.split(" [")
+                low, high = (float(b) for b in bounds.rstrip("]").split("–"))
+                pooled = [(t == p) for rooms, y_true, y_pred in zip(g["rooms"], g["y_true"], g["y_pred"])
+                          for t, p in zip(json.loads(y_true), json.loads(y_pred)) if t == json.loads(rooms).index(room)]
+                expected = 100.0 * sum(pooled) / len(pooled)
+                assert close_to_printed(share, expected), (variant, room)
+                assert 0 <= low <= expected + 0.5 and expected - 0.5 <= high <= 100, (variant, room, printed)
+            else:
+                assert close_to_printed(printed.split(" ± ")[0], sum(per_seed) / len(per_seed)), (variant, room)
 
 
 @pytest.mark.parametrize("name", ["report.html", "report.pdf", "report"])

@@ -17,7 +17,6 @@ it covers the sampling of test sets, not of training sets).
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -41,17 +40,6 @@ MAPS_SOURCE = (
 FURNISHED = "robustness:furniture_drawn=1"
 
 
-def wilson(correct: float, n: int) -> tuple[float, float]:
-    """Wilson score 95 % interval of a proportion: (low, high)."""
-    if n == 0:
-        return math.nan, math.nan
-    z = 1.959963984540054
-    p = correct / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return centre - half, centre + half
-
-
 def accuracy_cell(g: pd.DataFrame) -> str:
     """``mean ± CI`` in percent over seeds, or ``acc [low, high]`` (Wilson) for one seed."""
     if g.empty:
@@ -61,7 +49,7 @@ def accuracy_cell(g: pd.DataFrame) -> str:
         return f"{m:.1f} ± {h:.1f}"
     row = g.iloc[0]
     n = int(row["n_test"])
-    lo, hi = wilson(float(row["accuracy"]) * n, n)
+    lo, hi = rd.wilson(float(row["accuracy"]) * n, n)
     return f"{row['accuracy'] * 100:.1f} [{lo * 100:.0f}–{hi * 100:.0f}]"
 
 

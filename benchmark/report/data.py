@@ -177,6 +177,14 @@ def _fill_axis_defaults(results: pd.DataFrame) -> None:
             results.loc[rows & results[column].isna(), column] = AXES[axis].default
 
 
+def wilson(correct: float, n: int) -> tuple[float, float]:
+    """Wilson score 95 % interval of a proportion ``correct / n``: (low, high); NaN for ``n = 0``."""
+    if n == 0:
+        return math.nan, math.nan
+    ci = stats.binomtest(int(round(correct)), n).proportion_ci(confidence_level=0.95, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
 def mean_ci(values: Any) -> tuple[float, float]:
     """Mean and 95 % Student-t confidence half-width of ``values`` (NaN half-width for one value)."""
     x = np.asarray(values, dtype=np.float64)
@@ -306,7 +314,10 @@ def robustness(data: ReportData, variants: pd.DataFrame) -> pd.DataFrame:
                         extra = extra[extra[c].astype(float) == next(iter(values))]
                     points.append(extra)
             frame = pd.concat(points).assign(_x=lambda f: f[column].astype(float))
-            frame = frame.drop_duplicates(["seed", "_x"], keep="first")  # the sweep's own row first
+            # one point per trained model and x, the sweep's own row first; a source with several
+            # datasets per seed (buildings x doors) tells them apart by its own columns
+            parts = [c for c in data.source.columns if c in frame.columns and c not in AXIS_COLUMNS.values()]
+            frame = frame.drop_duplicates(["seed", *parts, "_x"], keep="first")
             for x, g in frame.groupby("_x", sort=True):
                 acc, ci = mean_ci(100.0 * g["accuracy"])
                 rows.append({"axis": axis, "x": float(x), "method": v["method"], "variant": v["variant"],

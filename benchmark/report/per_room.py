@@ -5,9 +5,13 @@ from __future__ import annotations
 
 import pandas as pd
 
+from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report import result_tables as rt
 from gslbench.benchmark.report import tables
 from gslbench.benchmark.report.context import ReportContext
+
+#: results per class (seeds x the source's datasets) below which a t-interval is not shown
+MIN_VALUES_FOR_T = 3
 
 
 def per_room(ctx: ReportContext) -> str | None:
@@ -20,13 +24,33 @@ def per_room(ctx: ReportContext) -> str | None:
             rows.append({"results": "", "method": b["method"], "variant": b["variant"], **r})
     if not rows:
         return None
-    frame = pd.DataFrame(rows, columns=rt.GROUP_COLUMNS)
+    frame = pd.DataFrame(rows, columns=[*rt.GROUP_COLUMNS, "correct"])
     sets = ", ".join(sorted({str(n) for n in frame["sets"]}, key=int))
-    wide = rt.group_table(frame, "md", several=False, group=noun)
+    if frame["seeds"].min() >= MIN_VALUES_FOR_T:
+        how = "mean ± 95 % CI over seeds"
+        wide = rt.group_table(frame, "md", several=False, group=noun)
+    else:  # a t-interval over one or two values says nothing: count the test sets instead
+        how = (f"the share over all its test sets with a 95 % Wilson interval [low–high] over those test sets "
+               f"(fewer than {MIN_VALUES_FOR_T} results per {noun}, too few for an interval over seeds)")
+        wide = _wilson_table(frame, noun)
     return "\n".join([
         f"## Accuracy per {noun}", "",
         f"Each method's best variant on the main test sets: per {noun}, the share of that {noun}'s "
-        f"test sets recognised, mean ± 95 % CI over seeds (test sets per {noun} over all seeds: {sets}). "
+        f"test sets recognised, {how} (test sets per {noun} over all seeds: {sets}). "
         "The same table for any results folder: `gslbench table DIR --by room`.", "",
         tables.markdown(wide.map(tables.cell_text)),
     ])
+
+
+def _wilson_table(frame: pd.DataFrame, noun: str) -> pd.DataFrame:
+    """Rows = classes, a column per variant: ``acc [low–high]`` (percent, Wilson over test sets)."""
+    def cell(correct: int, n: int) -> str:
+        lo, hi = rd.wilson(correct, n)
+        return f"{100.0 * correct / n:.1f} [{100 * lo:.0f}–{100 * hi:.0f}]"
+
+    frame = frame.assign(cell=[cell(c, n) for c, n in zip(frame["correct"], frame["sets"])])
+    wide = frame.pivot_table(index="group", columns="variant", values="cell", aggfunc="first").reindex(
+        index=list(dict.fromkeys(frame["group"])), columns=list(dict.fromkeys(frame["variant"]))).fillna("")
+    wide.insert(0, noun, wide.index)
+    wide.columns = [noun, *wide.columns[1:]]
+    return wide.reset_index(drop=True)

@@ -101,7 +101,8 @@ def room_accuracy(results: pd.DataFrame, method: str, params: str) -> pd.DataFra
     Returns
     -------
     DataFrame
-        Columns ``group`` (the room, class order), ``seeds``, ``sets`` (test sets over seeds),
+        Columns ``group`` (the room, class order), ``seeds`` (results: seeds, times the source's
+        datasets per seed), ``sets`` (test sets over seeds), ``correct`` (of those, recognised),
         ``accuracy_pct``, ``accuracy_ci``. Empty when no row stores its labels.
     """
     t = results[(results["condition"] == "test") & (results["status"] == "ok") & (results["method"] == method)
@@ -109,6 +110,7 @@ def room_accuracy(results: pd.DataFrame, method: str, params: str) -> pd.DataFra
     t = t[t["rooms"].notna() & t["y_true"].notna() & t["y_pred"].notna()]
     per_room: dict[str, list[float]] = {}
     sets: dict[str, int] = {}
+    correct: dict[str, int] = {}
     for rooms_json, y_true, y_pred in zip(t["rooms"], t["y_true"], t["y_pred"]):
         rooms = json.loads(rooms_json)
         true, pred = np.asarray(json.loads(y_true), int), np.asarray(json.loads(y_pred), int)
@@ -117,11 +119,13 @@ def room_accuracy(results: pd.DataFrame, method: str, params: str) -> pd.DataFra
             if mine.any():
                 per_room.setdefault(room, []).append(100.0 * float(np.mean(pred[mine] == label)))
                 sets[room] = sets.get(room, 0) + int(mine.sum())
+                correct[room] = correct.get(room, 0) + int(np.sum(pred[mine] == label))
     rows = []
     for room, values in per_room.items():
         acc, ci = rd.mean_ci(values)
-        rows.append({"group": room, "seeds": len(values), "sets": sets[room], "accuracy_pct": acc, "accuracy_ci": ci})
-    return pd.DataFrame(rows, columns=["group", "seeds", "sets", "accuracy_pct", "accuracy_ci"])
+        rows.append({"group": room, "seeds": len(values), "sets": sets[room], "correct": correct[room],
+                     "accuracy_pct": acc, "accuracy_ci": ci})
+    return pd.DataFrame(rows, columns=["group", "seeds", "sets", "correct", "accuracy_pct", "accuracy_ci"])
 
 
 def by_room(frames: dict[str, pd.DataFrame], variants: str = "best") -> pd.DataFrame:

@@ -52,7 +52,7 @@ def headline(ctx: ReportContext) -> str:
         at = conditions.test_condition_text(ctx)
         on += f" at {at}" if at else ""
         lines.append(f"- **Best: {top['variant']}** — {pct(top['accuracy_pct'], top['accuracy_ci'])} % accuracy on "
-                     f"{on} (mean ± 95 % CI over {top['seeds']} seed{'s' if top['seeds'] > 1 else ''}).")
+                     f"{on} (mean ± 95 % CI over {_over(ctx, int(top['seeds']))}).")
         lines.append(f"- **Its cost:** {tables.count(top['connections_min'], top['connections_max'])} connections, "
                      f"{num(top['prepare_ms'])} ms preprocessing and {num(top['predict_ms'])} ms prediction per "
                      f"test set, {num(top['train_s'])} s training.")
@@ -75,6 +75,15 @@ def headline(ctx: ReportContext) -> str:
     if problems:
         lines.append(f"- **Problems:** {problems}; see [Missing / failed](#missing--failed).")
     return "\n".join(lines)
+
+
+def _over(ctx: ReportContext, results: int) -> str:
+    """What a summary row's CI spreads over: seeds, or seeds times the source's datasets per seed."""
+    seeds = int(ctx.data.ok_test["seed"].nunique()) or results
+    if results <= seeds:
+        return f"{results} seed{'s' if results > 1 else ''}"
+    return (f"{results} datasets: {seeds} seed{'s' if seeds > 1 else ''} × {results // seeds} datasets of the "
+            "source per seed")
 
 
 def _largest_corruption(ctx: ReportContext, variant: str) -> str:
