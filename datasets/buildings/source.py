@@ -24,7 +24,7 @@ import dataclasses
 from collections import OrderedDict
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, Mapping
+from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 
 import numpy as np
 
@@ -35,6 +35,9 @@ from gslbench.datasets.errors import InputError
 from gslbench.datasets.simulator.source import room_split
 from gslbench.datasets.simulator.spec import SONAR_FAULTS
 from gslbench.datasets.source import DataSource, Split
+
+if TYPE_CHECKING:
+    from gslbench.datasets.floor_plan import OccupancyMap
 
 #: robustness axes of this source (corruption axes change the test corruption)
 CORRUPTION = ("sonar", "rotation_deg", "translation")
@@ -213,6 +216,15 @@ class BuildingsSource(DataSource):
             "furniture_drawn": 1.0 if self.spec.test_furniture == "drawn" else 0.0,
             "test_dropout_rate": sim.sonar.dropout_rate, "test_false_echo_rate": sim.sonar.false_echo_rate,
         }
+
+    def floor_plan(self) -> "OccupancyMap":
+        """The occupancy map of this dataset's building(s), rooms labelled by class, for methods that
+        know the floor plan (:func:`gslbench.datasets.buildings.floor_plan.buildings_floor_plan`:
+        the walls the simulator used at this door setting; unfurnished; rooms that are not classes
+        are no start for a particle)."""
+        from gslbench.datasets.buildings.floor_plan import buildings_floor_plan
+
+        return buildings_floor_plan(self.spec.load(), self.spec.doors)
 
     @property
     def withheld(self) -> tuple[str, ...]:

@@ -160,9 +160,11 @@ class MCLClassifier(Method):
 
         self.field_ = LikelihoodField.of(floor_plan, float(self.max_distance_m))
         clearance = ndimage.distance_transform_edt(floor_plan.free) * floor_plan.resolution
-        rows, cols = np.nonzero(floor_plan.free & (clearance >= self.clearance_m))
+        # particles start in the rooms only: free cells outside every room (room -1: a building's
+        # left-out rooms and corridors, seen through open doors) are where the robot never is
+        rows, cols = np.nonzero(floor_plan.free & (floor_plan.room >= 0) & (clearance >= self.clearance_m))
         if len(rows) == 0:
-            raise InputError(f"fit: no free cell of the floor plan is {self.clearance_m} m from a surface; lower clearance_m")
+            raise InputError(f"fit: no free cell of the floor plan's rooms is {self.clearance_m} m from a surface; lower clearance_m")
         centres = np.column_stack([cols + 0.5, rows + 0.5]) * floor_plan.resolution + np.asarray(floor_plan.origin)
         from gslbench.methods.mcl.particle_filter import FreeSpace
 

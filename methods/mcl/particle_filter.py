@@ -1,9 +1,9 @@
 """Augmented Monte Carlo localization of one run on a floor plan (Thrun et al., Probabilistic
 Robotics, table 8.3; the recovery of ROS AMCL with ``alpha_slow`` and ``alpha_fast``).
 
-- **Initialisation**: particles uniform over the free space of the whole floor plan (cells at
-  least ``clearance`` from a surface: the robot is a disc), headings uniform (a kidnapped robot)
-  or the robot's believed start heading.
+- **Initialisation**: particles uniform over the free space of the whole floor plan's rooms
+  (free cells with a room, at least ``clearance`` from a surface: the robot is a disc), headings
+  uniform (a kidnapped robot) or the robot's believed start heading.
 - **Motion** (:mod:`gslbench.methods.mcl.odometry`): the corruption the robot suffers (§2.2.2)
   is the model: every turn gets a heading error of spread ``rotation_sigma``, every leg a length
   scale ``1 + e`` of spread ``translation_sigma`` (one scale per particle and leg), both
