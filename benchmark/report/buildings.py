@@ -25,6 +25,7 @@ import pandas as pd
 
 from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report.context import ReportContext
+from gslbench.benchmark.report.regimes import with_floor_plan
 from gslbench.datasets.errors import InputError
 
 MAPS_SOURCE = (
@@ -107,26 +108,38 @@ def buildings(ctx: ReportContext) -> str | None:
              facts]
     variants = ctx.best if not ctx.best.empty else None
     order = list(variants["variant"]) if variants is not None else sorted(set(t["variant"]))
-    header = "| building | method | " + " | ".join(f"doors {d}, furniture {f}" for d, f in conditions) + " |"
-    lines = [header, "|---|---|" + "---|" * len(conditions)]
-    for name in names:
-        for variant in order:
-            g = t[(t["building"] == name) & (t["variant"] == variant)]
-            if g.empty:
-                continue
-            cells = [accuracy_cell(g[(g["doors"] == d) & (g["test_furniture"] == f)]) for d, f in conditions]
-            lines.append(f"| {name} | {variant} | " + " | ".join(cells) + " |")
+    plan = set(t.loc[with_floor_plan(t), "variant"]) if len(t) else set()
+    without = [v for v in order if v not in plan]
     seeds = sorted(set(t["seed"]))
     ci = ("mean ± 95 % Student-t half-width over seeds" if len(seeds) > 1
           else "accuracy [95 % Wilson interval over the building's test sets], one seed")
-    parts += [f"Accuracy (%) per building, method and condition ({ci}; seeds {', '.join(map(str, seeds))}):", "\n".join(lines)]
-    hardest = _hardest(t, order, conditions[0] if conditions else None)
+    parts += [f"Accuracy (%) per building, method and condition ({ci}; seeds {', '.join(map(str, seeds))}):",
+              _accuracy_table(t, names, without or order, conditions)]
+    if plan and without:  # issue 16: another information regime, a table of its own
+        parts += ["**With the floor plan** (given the building's occupancy map, which the methods above never see: "
+                  "an upper reference, not a competitor):",
+                  _accuracy_table(t, names, [v for v in order if v in plan], conditions)]
+    hardest = _hardest(t[~t["variant"].isin(plan)] if without else t, without or order, conditions[0] if conditions else None)
     if hardest is not None:
         parts.append(_confusion(ctx, t, *hardest))
         if loaded:
             parts.append(_gallery(ctx, loaded, source, hardest[0]))
     parts += ["**Source of the maps.** " + MAPS_SOURCE]
     return "\n\n".join(p for p in parts if p)
+
+
+def _accuracy_table(t: pd.DataFrame, names: list[str], variants: list[str], conditions: list[tuple[str, str]]) -> str:
+    """Accuracy per building (rows) and condition (columns) of the given variants."""
+    header = "| building | method | " + " | ".join(f"doors {d}, furniture {f}" for d, f in conditions) + " |"
+    lines = [header, "|---|---|" + "---|" * len(conditions)]
+    for name in names:
+        for variant in variants:
+            g = t[(t["building"] == name) & (t["variant"] == variant)]
+            if g.empty:
+                continue
+            cells = [accuracy_cell(g[(g["doors"] == d) & (g["test_furniture"] == f)]) for d, f in conditions]
+            lines.append(f"| {name} | {variant} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def _hardest(t: pd.DataFrame, order: list[str], condition) -> tuple[str, str, str] | None:

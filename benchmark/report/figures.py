@@ -272,3 +272,42 @@ def digits_figure(path: Path, rfnn: pd.DataFrame, others: pd.DataFrame, colors: 
     ax.set_title("Handwritten digits: RFNN vs the other image methods")
     fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=2, fontsize=8)
     _save(fig, path)
+
+
+@_styled
+def particles_figure(path: Path, plan: pd.DataFrame, references: pd.DataFrame, colors: dict[str, str]) -> None:
+    """Accuracy and cost per run vs particle count of the methods that know the floor plan.
+
+    Parameters
+    ----------
+    plan : DataFrame
+        Their variants: ``method, particles, accuracy_pct, accuracy_ci, run_ms``.
+    references : DataFrame
+        The best variant of each method without the floor plan (``variant, method,
+        accuracy_pct, run_ms``): horizontal lines for reference, never points on the curve.
+    """
+    fig = _figure(10.0, 4.4)
+    left, right = fig.subplots(1, 2)
+    for method, g in plan.groupby("method", sort=False):
+        g = g.sort_values("particles")
+        color = colors.get(method, "k")
+        left.errorbar(g["particles"], g["accuracy_pct"], yerr=_err(g["accuracy_ci"]), marker="o", capsize=3,
+                      color=color, label=f"{method} (with the floor plan)")
+        right.plot(g["particles"], g["run_ms"], marker="o", color=color, label=f"{method} (with the floor plan)")
+    for i, (_, r) in enumerate(references.iterrows()):
+        style = dict(color=colors.get(r["method"], "0.4"), ls=("--", ":", "-.")[i % 3], lw=1)
+        left.axhline(r["accuracy_pct"], label=f"{r['variant']} (no floor plan)", **style)
+        if r["run_ms"] > 0:
+            right.axhline(r["run_ms"], label=f"{r['variant']} (no floor plan)", **style)
+    for ax in (left, right):
+        ax.set_xscale("log")
+        ax.set_xlabel("particles (log)")
+    right.set_yscale("log")
+    left.set_ylim(0, 102)
+    left.set_ylabel("accuracy on the test sets (%)")
+    left.set_title("Accuracy vs particles")
+    right.set_ylabel("cost per run: preprocessing + prediction per test set (ms; log)")
+    right.set_title("Cost per run vs particles")
+    handles, labels = left.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=7.5)
+    _save(fig, path)

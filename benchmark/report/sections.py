@@ -12,26 +12,13 @@ from typing import Iterable
 import pandas as pd
 
 from gslbench.datasets.axes import AXES
-from gslbench.methods.base import load_method
-
 from gslbench.benchmark.report import conditions
 from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report import figures as figs
 from gslbench.benchmark.report import tables as tables
 from gslbench.benchmark.report.context import ReportContext, fmt_value
+from gslbench.benchmark.report.regimes import with_floor_plan
 from gslbench.benchmark.report.tables import num, pct, signed
-
-
-def knows_floor_plan(method: str) -> bool:
-    """Whether a method declares it knows the floor plan (``knows``; unloadable: no)."""
-    try:
-        return "floor_plan" in getattr(load_method(method), "knows", frozenset())
-    except Exception:  # noqa: BLE001 -- a method missing here is reported as missing elsewhere
-        return False
-
-
-def _with_plan(table: pd.DataFrame) -> pd.Series:
-    return table["method"].map(knows_floor_plan).astype(bool)
 
 
 def headline(ctx: ReportContext) -> str:
@@ -45,7 +32,7 @@ def headline(ctx: ReportContext) -> str:
     if ctx.table.empty:
         lines.append("- **No successful result** in the database.")
     else:
-        plan = _with_plan(ctx.ranked)
+        plan = with_floor_plan(ctx.ranked)
         top = ctx.ranked[~plan].iloc[0] if (~plan).any() else ctx.ranked.iloc[0]
         n_test = ctx.n_test(top["method"], top["params"])
         on = f"the {n_test} test sets" if n_test else "the test sets"
@@ -59,9 +46,10 @@ def headline(ctx: ReportContext) -> str:
         held = _largest_corruption(ctx, top["variant"])
         if held:
             lines.append(f"- **Under the largest tested corruption** (one axis at a time): {held}.")
-        if len(ctx.best) > 1:
+        others = ctx.best[~with_floor_plan(ctx.best)] if (~plan).any() else ctx.best
+        if len(others) > 1:
             each = " · ".join(f"{r['variant']} {pct(r['accuracy_pct'], r['accuracy_ci'])} %"
-                              for _, r in ctx.best.iterrows())
+                              for _, r in others.iterrows())
             lines.append(f"- **Best of each method:** {each}.")
         at_training = rd.condition_accuracy(ctx.data, top["method"], top["params"], "robustness:training_corruption=1")
         if pd.notna(at_training[0]):
@@ -70,7 +58,8 @@ def headline(ctx: ReportContext) -> str:
         if plan.any() and (~plan).any():
             ref = ctx.ranked[plan].iloc[0]
             lines.append(f"- **With the floor plan** (an upper reference, not a competitor): {ref['variant']} "
-                         f"{pct(ref['accuracy_pct'], ref['accuracy_ci'])} %; see [Summary](#summary).")
+                         f"{pct(ref['accuracy_pct'], ref['accuracy_ci'])} %; see [Summary](#summary) and "
+                         "[Floor plan: particles, accuracy and cost](#floor-plan-particles-accuracy-and-cost).")
         lines += [line for line in (extra(ctx) for extra in ctx.headline_lines) if line]
     if problems:
         lines.append(f"- **Problems:** {problems}; see [Missing / failed](#missing--failed).")
@@ -130,7 +119,7 @@ def summary(ctx: ReportContext) -> str | None:
 
 def _regime_tables(table: pd.DataFrame) -> list[str]:
     """The summary table; methods that know the floor plan in a table of their own, after it."""
-    plan = _with_plan(table)
+    plan = with_floor_plan(table)
     if not plan.any() or plan.all():
         return [tables.summary_markdown(table)]
     return [tables.summary_markdown(table[~plan]), "", "### With the floor plan", "",
@@ -189,9 +178,10 @@ def robustness(ctx: ReportContext) -> str | None:
 
 def cost(ctx: ReportContext) -> str | None:
     """Section 5: accuracy vs synapse count and vs preprocessing time, every variant."""
-    if ctx.table.empty:
+    plan = with_floor_plan(ctx.table)
+    t = ctx.table[~plan] if (~plan).any() else ctx.table
+    if t.empty:
         return None
-    t = ctx.table
     unsized = sorted(set(t.loc[t["connections_max"].isna(), "variant"]))
     unconnected = sorted(set(t.loc[t["connections_min"].notna() & (t["connections_min"] <= 0), "variant"]))
     unprepared = sorted(set(t.loc[~(t["prepare_ms"] > 0), "variant"]))
@@ -201,10 +191,12 @@ def cost(ctx: ReportContext) -> str | None:
                + (f" Not drawn on the left (size unknown): {', '.join(unsized)}." if unsized else "")
                + (f" Not drawn on the left (0 connections: no point on a log scale): {', '.join(unconnected)}."
                   if unconnected else "")
-               + (f" Not drawn on the right (no preprocessing time): {', '.join(unprepared)}." if unprepared else ""))
-    front = rd.pareto(ctx.table)
+               + (f" Not drawn on the right (no preprocessing time): {', '.join(unprepared)}." if unprepared else "")
+               + (" Methods with the floor plan are not drawn (another information regime): see their own section."
+                  if plan.any() and (~plan).any() else ""))
+    front = rd.pareto(t)
     lines = ["## Cost vs accuracy", "",
-             ctx.figure("cost_vs_accuracy.png", caption, lambda p: figs.cost_figure(p, ctx.table, ctx.colors))]
+             ctx.figure("cost_vs_accuracy.png", caption, lambda p: figs.cost_figure(p, t, ctx.colors))]
     if len(front):
         steps = " → ".join(f"{r['variant']} ({tables.count(r['connections_min'], r['connections_max'])} connections, "
                            f"{r['accuracy_pct']:.2f} %)" for _, r in front.iterrows())

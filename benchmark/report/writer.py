@@ -16,6 +16,7 @@ import re
 from pathlib import Path
 
 from gslbench.benchmark.report import buildings as buildings
+from gslbench.benchmark.report import floor_plan as floor_plan
 from gslbench.benchmark.report import paper as paper
 from gslbench.benchmark.report import sections as sections
 from gslbench.benchmark.report import studies as studies
@@ -33,6 +34,7 @@ REPORT_SUFFIXES = (".md",)
 SECTIONS: list[Section] = [
     sections.headline,
     sections.summary,
+    floor_plan.floor_plan,
     sections.robustness,
     buildings.buildings,
     studies.disorientation,
