@@ -30,18 +30,34 @@ ROWS = {
     "CNN (LeNet-1-like)": ("paper", "cnn", [{}]),
     "scancontext": ("paper", "scancontext", [{}]),
     "**driftmatch**": ("drift", "driftmatch", [{}]),
+    # the "with the floor plan" table: mcl and, on the same test sets, the methods without it
+    "mcl, 1,000 particles": ("floor_plan", "mcl", [{"particles": 1000}]),
+    "mcl, 5,000 particles": ("floor_plan", "mcl", [{"particles": 5000}]),
+    "beside it: driftmatch": ("floor_plan", "driftmatch", [{}]),
+    "beside it: scancontext": ("floor_plan", "scancontext", [{}]),
 }
+#: the line that opens the Results section's second table
+FLOOR_PLAN_TABLE = "**With the floor plan**"
 NUMBER = r"-?\d[\d,]*(?:\.\d+)?"
 
 
-def results_table() -> list[dict[str, str]]:
-    """The rows of the README's first table under ``## Results``, as {header: cell}."""
-    lines = README.read_text(encoding="utf-8").split("## Results", 1)[1].splitlines()
+def _table_after(lines: list[str]) -> list[dict[str, str]]:
+    """The rows of the first markdown table in ``lines``, as {header: cell}."""
     start = next(i for i, line in enumerate(lines) if line.startswith("|"))
     end = next((i for i in range(start, len(lines)) if not lines[i].startswith("|")), len(lines))
     lines = lines[start:end]
     header = [c.strip() for c in lines[0].strip("|").split("|")]
     return [dict(zip(header, (c.strip() for c in line.strip("|").split("|")))) for line in lines[2:]]
+
+
+def results_table() -> list[dict[str, str]]:
+    """The rows of the README's first table under ``## Results`` and of its "with the floor plan"
+    table, as {header: cell}."""
+    section = README.read_text(encoding="utf-8").split("## Results", 1)[1].split("\n## ", 1)[0]
+    rows = _table_after(section.splitlines())
+    if FLOOR_PLAN_TABLE in section:
+        rows += _table_after(section.split(FLOOR_PLAN_TABLE, 1)[1].splitlines())
+    return rows
 
 
 def rows_of(report: str, method: str, params: dict) -> pd.DataFrame:
@@ -69,25 +85,36 @@ def check_row(label: str, row: dict[str, str]) -> list[str]:
     if any(f.empty for f in frames):
         return [f"{where}: reports/{report}/results.csv has no ok test rows of {method} {variants}"]
     problems = []
-    accuracies = re.findall(rf"({NUMBER}) ± ({NUMBER})", row["measured"])
+    if all(len(f) == 1 for f in frames):  # one seed: the accuracy alone, no CI over seeds
+        accuracies = [(value, None) for value in re.findall(rf"({NUMBER}) %", row["measured"])]
+    else:
+        accuracies = re.findall(rf"({NUMBER}) ± ({NUMBER})", row["measured"])
     if len(accuracies) != len(frames):
         problems.append(f"{where}, column 'measured': {len(accuracies)} figures for {len(frames)} variants")
     for (mean_txt, ci_txt), frame, p in zip(accuracies, frames, variants):
+        if ci_txt is None:
+            got = printed(100.0 * float(frame["accuracy"].iloc[0]), mean_txt)
+            if got != mean_txt:
+                problems.append(f"{where}, column 'measured', {method} {p}: README says {mean_txt} %, "
+                                f"reports/{report}/results.csv gives {got} % (one seed)")
+            continue
         mean, ci = mean_ci(100.0 * frame["accuracy"])
         if (printed(mean, mean_txt), printed(ci, ci_txt)) != (mean_txt, ci_txt):
             problems.append(f"{where}, column 'measured', {method} {p}: README says {mean_txt} ± {ci_txt} %, "
                             f"reports/{report}/results.csv gives {printed(mean, mean_txt)} ± {printed(ci, ci_txt)} %")
-    sizes = re.findall(NUMBER, row["connections"])
+    sizes = re.findall(NUMBER, row.get("connections", ""))
     if sizes:
         counts = pd.concat(frames)["connections"].dropna()
         want = sorted({printed(counts.min(), sizes[0]), printed(counts.max(), sizes[-1])})
         if sorted(set(sizes)) != want:
             problems.append(f"{where}, column 'connections': README says {row['connections']}, recomputed "
                             f"{' – '.join(want)}")
-    for column, field, scale in (("prep. ms/set", "prepare_ms_per_set", 1.0), ("train s", "train_s", 1.0)):
-        figure = re.findall(NUMBER, row[column])
+    for column, field in (("prep. ms/set", "prepare_ms_per_set"), ("train s", "train_s"), ("predict ms/set", None)):
+        figure = re.findall(NUMBER, row.get(column, ""))
         if figure:
-            value = scale * pd.concat(frames)[field].mean()  # mean over seeds (and the row's variants)
+            both = pd.concat(frames)
+            per_set = both[field] if field else 1000.0 * both["predict_s"] / both["n_test"]
+            value = per_set.mean()  # mean over seeds (and the row's variants)
             if printed(value, figure[0]) != figure[0]:
                 problems.append(f"{where}, column {column!r}: README says {figure[0]}, reports/{report}/results.csv "
                                 f"gives {printed(value, figure[0])} (mean over seeds{' and variants' if len(frames) > 1 else ''})")
