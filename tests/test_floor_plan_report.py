@@ -70,7 +70,7 @@ def test_the_floor_plan_section_lists_particles_cost_and_the_reference(with_mcl)
     # cost per run = preprocessing (cnn's rows: 1.00 ms) + prediction (0.5 ms per 1k particles) per test set
     assert re.search(r"\| mcl particles=20000 .*\| 11\.0 ", plan)
     assert body.split("The best method without the floor plan, ")[1].startswith("rfnn features=3 (")
-    assert "does not reach" in body
+    assert "is below the best variant with it, mcl particles=20000 (100.00" in body
     assert (out / "figures" / "floor_plan_particles.png").is_file()
 
 

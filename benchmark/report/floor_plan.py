@@ -63,7 +63,7 @@ def floor_plan(ctx: ReportContext) -> str | None:
                   _markdown(references, False), "",
                   f"The best method without the floor plan, {best_other['variant']} "
                   f"({pct(best_other['accuracy_pct'], best_other['accuracy_ci'])} %), "
-                  + ("reaches" if reaches else "does not reach")
+                  + ("is at or above" if reaches else "is below")
                   + f" the best variant with it, {best_plan['variant']} "
                   f"({pct(best_plan['accuracy_pct'], best_plan['accuracy_ci'])} %), on these test sets."]
     if swept:
