@@ -306,7 +306,7 @@ def particles_figure(path: Path, plan: pd.DataFrame, references: pd.DataFrame, c
     left.set_ylim(0, 102)
     left.set_ylabel("accuracy on the test sets (%)")
     left.set_title("Accuracy vs particles")
-    right.set_ylabel("cost per run: preprocessing + prediction per test set (ms; log)")
+    right.set_ylabel("cost per run (ms; log)")
     right.set_title("Cost per run vs particles")
     handles, labels = left.get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=7.5)
