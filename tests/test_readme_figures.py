@@ -32,6 +32,7 @@ ROWS = {
     "**driftmatch**": ("drift", "driftmatch", [{}]),
     # the "with the floor plan" table: mcl and, on the same test sets, the methods without it
     "mcl, 1,000 particles": ("floor_plan", "mcl", [{"particles": 1000}]),
+    "mcl, 2,000 particles": ("floor_plan", "mcl", [{"particles": 2000}]),
     "mcl, 5,000 particles": ("floor_plan", "mcl", [{"particles": 5000}]),
     "beside it: driftmatch": ("floor_plan", "driftmatch", [{}]),
     "beside it: scancontext": ("floor_plan", "scancontext", [{}]),
