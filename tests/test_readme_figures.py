@@ -174,3 +174,26 @@ def test_every_corruption_model_figure_is_in_its_results_csv():
         seen.add(reading)
     assert seen == {"accumulate", "per_leg", "per_run"}
     assert not problems, "\n".join(problems)
+
+
+#: the line that opens the Results section's real-buildings table, and its columns -> (doors, condition)
+BUILDINGS_TABLE = "**On ten real buildings**"
+BUILDINGS_COLUMNS = {
+    "doors closed": ("closed", "test"), "doors closed + furniture": ("closed", "robustness:furniture_drawn=1"),
+    "doors open": ("open", "test"), "doors open + furniture": ("open", "robustness:furniture_drawn=1"),
+}
+
+
+def test_every_real_buildings_figure_is_the_mean_over_buildings_in_the_committed_csv():
+    section = README.read_text(encoding="utf-8").split("## Results", 1)[1].split("\n## ", 1)[0]
+    assert BUILDINGS_TABLE in section, "README Results: the real-buildings table is missing"
+    rows = _table_after(section.split(BUILDINGS_TABLE, 1)[1].splitlines())
+    results = pd.read_csv(ROOT / "reports" / "buildings" / "results.csv")
+    results = results[results["status"] == "ok"]
+    assert {r["method"] for r in rows} == set(results["method"]), "every method of reports/buildings has a row"
+    for row in rows:
+        for column, (doors, condition) in BUILDINGS_COLUMNS.items():
+            g = results[(results["method"] == row["method"]) & (results["doors"] == doors) & (results["condition"] == condition)]
+            assert g["building"].nunique() == 10, (row["method"], column)
+            expected = 100.0 * g.groupby("building")["accuracy"].mean().mean()
+            assert abs(float(row[column]) - expected) <= 0.005 + 1e-9, (row["method"], column, row[column], expected)
