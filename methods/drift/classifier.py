@@ -174,22 +174,26 @@ class DriftMatchClassifier(Method):
 
     def fit(self, X: Sequence[Legs], y: np.ndarray) -> "DriftMatchClassifier":
         """Build every room's map from its training runs, registered to one another."""
+        self.check_params()
+        self._fit_maps(_legs(X), np.asarray(y))
+        return self
+
+    def _fit_maps(self, legs: list[Legs], y: np.ndarray) -> list[list[np.ndarray]]:
+        """Set ``classes_``, ``radius_`` and ``maps_``; return each room's registered training runs."""
         from gslbench.methods.drift.global_search import CoarseBank
 
-        self.check_params()
-        legs = _legs(X)
-        y = np.asarray(y)
         if len(legs) != len(y) or len(legs) == 0:
             raise InputError(f"fit: {len(legs)} training sets and {len(y)} labels; give one label per set, at least one set")
         self.classes_ = np.unique(y)
         self.radius_ = _search_radius(legs, self.coarse_cell_m)
-        fine, coarse = [], []
+        fine, coarse, registered = [], [], []
         for label in self.classes_:
-            points = self._register([leg for leg, lab in zip(legs, y) if lab == label])
+            registered.append(self._register([leg for leg, lab in zip(legs, y) if lab == label]))
+            points = np.vstack(registered[-1])
             fine.append(self._field(points, coarse=False))
             coarse.append(self._field(points, coarse=True))
         self.maps_ = _Maps(fine, CoarseBank.from_fields(coarse, self._radius()))
-        return self
+        return registered
 
     def decision_function(self, X: Sequence[Legs]) -> np.ndarray:
         """Recall: mean log-likelihood per point of each set under each room, shape (n_sets, n_rooms)."""
@@ -211,18 +215,18 @@ class DriftMatchClassifier(Method):
         cell, bw = (self.coarse_cell_m, self.coarse_bandwidth_m) if coarse else (self.cell_m, self.bandwidth_m)
         return build_field(points, cell, bw, self.outlier_weight, self.map_margin_m)
 
-    def _register(self, runs: list[Legs]) -> np.ndarray:
-        """Registered points of one room's training runs (module docstring)."""
+    def _register(self, runs: list[Legs]) -> list[np.ndarray]:
+        """Registered points of each of one room's training runs (module docstring)."""
         placed = [gross_shift(runs[0].points)]
         if self.map_passes == 0:
-            return np.vstack([gross_shift(r.points) for r in runs])
+            return [gross_shift(r.points) for r in runs]
         for run in runs[1:]:
             maps = self._maps_of(np.vstack(placed))
             placed.append(self._align(run, maps)[0][1])
         for _ in range(self.map_passes - 1):
             maps = self._maps_of(np.vstack(placed))
             placed = [self._align(run, maps)[0][1] for run in runs]
-        return np.vstack(placed)
+        return placed
 
     def _maps_of(self, points: np.ndarray) -> _Maps:
         from gslbench.methods.drift.global_search import CoarseBank
