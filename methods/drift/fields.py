@@ -49,7 +49,8 @@ class Field:
         return float(_sum_values(pts[:, 0], pts[:, 1], 0.0, 0.0, 0.0, self.values, self.x0, self.y0, 1.0 / self.cell))
 
 
-def build_field(points: np.ndarray, cell: float, bandwidth: float, outlier_weight: float, margin: float) -> Field:
+def build_field(points: np.ndarray, cell: float, bandwidth: float, outlier_weight: float, margin: float,
+                weights: np.ndarray | None = None) -> Field:
     """The field of a cloud: a histogram blurred by a Gaussian kernel, mixed with the floor.
 
     Parameters
@@ -64,6 +65,8 @@ def build_field(points: np.ndarray, cell: float, bandwidth: float, outlier_weigh
         ``w`` in (0, 1): the share of points expected off the room's structure.
     margin : float
         Metres of lattice kept around the points' bounding box.
+    weights : ndarray of shape (n,), optional
+        Weight of each point in the density (default: 1 each).
     """
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     lo = pts.min(axis=0) - margin
@@ -72,7 +75,7 @@ def build_field(points: np.ndarray, cell: float, bandwidth: float, outlier_weigh
     ix = np.clip(((pts[:, 0] - lo[0]) / cell).astype(np.int64), 0, nx - 1)
     iy = np.clip(((pts[:, 1] - lo[1]) / cell).astype(np.int64), 0, ny - 1)
     hist = np.zeros((ny, nx))
-    np.add.at(hist, (iy, ix), 1.0)
+    np.add.at(hist, (iy, ix), 1.0 if weights is None else np.asarray(weights, dtype=np.float64))
     density = gaussian_filter(hist, bandwidth / cell, mode="constant")
     density /= density.sum() * cell * cell
     floor = outlier_weight / REFERENCE_AREA_M2

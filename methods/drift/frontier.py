@@ -9,6 +9,10 @@ with other defaults and one more idea, each an option:
   driftmatch's +-45 degrees at 5 degrees;
 - **per-leg turn corrections with a prior** (``leg_correction``, ``turn_prior_deg``,
   ``max_turn_error_deg``): driftmatch's per-leg chain, its prior matched to a corruption level;
+- **walls over furniture** (``interior_weight`` < 1): in every room's map, echoes well inside
+  the outermost ones of their bearing from the map's centroid (furniture, which may move) weigh
+  ``interior_weight``, the outermost (walls, which do not) 1. Furniture does not move between
+  training runs, so the spread over the runs cannot tell it from walls; where it lies can;
 - **a calibrated open-set score** (``calibration``): each room's score of a run is compared with
   the scores its own training runs get, leave-one-run-out, from maps built without them
   (``"shift"``: minus their mean; ``"zscore"``: and divided by their standard deviation). Only
@@ -21,16 +25,22 @@ The defaults were chosen on tuning seeds 90-91 (``benchmark/configs/tuning_front
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
-from gslbench.methods.constraints import Options
+from gslbench.methods.constraints import Options, Real
 from gslbench.methods.drift.classifier import DriftMatchClassifier, _legs, _Maps
 from gslbench.methods.drift.legs import Legs
 
 #: smallest standard deviation of a room's leave-one-run-out scores (nats per point)
 MIN_SPREAD = 1e-3
+#: angular sectors about a map's centroid in which its outermost echoes are taken for walls, degrees
+WALL_SECTOR_DEG = 5.0
+#: the outer radius of a sector: this percentile of its points' distances from the centroid
+WALL_PERCENTILE = 90.0
+#: echoes within this distance inside a sector's outer radius count as wall, metres
+WALL_BAND_M = 0.5
 
 
 class FrontierMatchClassifier(DriftMatchClassifier):
@@ -44,6 +54,8 @@ class FrontierMatchClassifier(DriftMatchClassifier):
         As :class:`~gslbench.methods.drift.classifier.DriftMatchClassifier`; the defaults that
         differ (``rotation_range_deg = 180``, ``rotation_step_deg = 15``) were chosen on tuning
         seeds 90-91 (``reports/tuning/frontier``).
+    interior_weight : float
+        Weight in the maps of the echoes inside the walls (module docstring); 1: driftmatch's maps.
     calibration : {"none", "shift", "zscore"}
         How each room's raw score (mean log-likelihood per point) is calibrated by the
         leave-one-run-out scores of that room's training runs.
@@ -73,6 +85,7 @@ class FrontierMatchClassifier(DriftMatchClassifier):
         max_points: int = 600,
         map_passes: int = 2,
         map_margin_m: float = 1.0,
+        interior_weight: float = 1.0,
         calibration: str = "zscore",
     ) -> None:
         super().__init__(
@@ -82,9 +95,14 @@ class FrontierMatchClassifier(DriftMatchClassifier):
             turn_step_deg=turn_step_deg, turn_prior_deg=turn_prior_deg, window_legs=window_legs,
             max_points=max_points, map_passes=map_passes, map_margin_m=map_margin_m,
         )
+        self.interior_weight = interior_weight
         self.calibration = calibration
 
-    parameter_constraints = {**DriftMatchClassifier.parameter_constraints, "calibration": [Options("none", "shift", "zscore")]}
+    parameter_constraints = {
+        **DriftMatchClassifier.parameter_constraints,
+        "interior_weight": [Real(0, 1, closed="right")],
+        "calibration": [Options("none", "shift", "zscore")],
+    }
 
     def fit(self, X: Sequence[Legs], y: np.ndarray) -> "FrontierMatchClassifier":
         """driftmatch's maps, then each room's leave-one-run-out score statistics (``calibration``)."""
@@ -105,6 +123,13 @@ class FrontierMatchClassifier(DriftMatchClassifier):
         raw = super().decision_function(X)
         return (raw - self.calibration_[:, 0]) / self.calibration_[:, 1]
 
+    def _field(self, points: np.ndarray, coarse: bool) -> Any:
+        from gslbench.methods.drift.fields import build_field
+
+        cell, bw = (self.coarse_cell_m, self.coarse_bandwidth_m) if coarse else (self.cell_m, self.bandwidth_m)
+        weights = None if self.interior_weight >= 1.0 else wall_weights(points, self.interior_weight)
+        return build_field(points, cell, bw, self.outlier_weight, self.map_margin_m, weights)
+
     def _held_out_statistics(self, runs: list[Legs], registered: list[np.ndarray]) -> tuple[float, float]:
         """Mean and spread of the scores of a room's runs, each placed in the map of the others."""
         if len(runs) < 2:
@@ -118,3 +143,30 @@ class FrontierMatchClassifier(DriftMatchClassifier):
         maps: _Maps = self._maps_of(np.vstack(others))
         score, _ = self._align(run, maps)[0]
         return score / max(len(run.points), 1) + maps.fine[0].floor
+
+
+def wall_weights(points: np.ndarray, interior_weight: float) -> np.ndarray:
+    """Weight of every point of a map: 1 for walls, ``interior_weight`` for echoes inside them.
+
+    A point is wall when it lies within :data:`WALL_BAND_M` of its sector's outer radius (the
+    :data:`WALL_PERCENTILE` of the distances from the points' centroid of the points in the same
+    :data:`WALL_SECTOR_DEG` bearing sector).
+
+    Parameters
+    ----------
+    points : ndarray of shape (n, 2)
+    interior_weight : float
+
+    Returns
+    -------
+    ndarray of shape (n,)
+    """
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    d = pts - pts.mean(axis=0)
+    radius = np.hypot(d[:, 0], d[:, 1])
+    n_sectors = int(round(360.0 / WALL_SECTOR_DEG))
+    sector = (np.floor((np.arctan2(d[:, 1], d[:, 0]) + np.pi) / (2 * np.pi) * n_sectors).astype(np.int64)) % n_sectors
+    outer = np.zeros(n_sectors)
+    for k in np.unique(sector):
+        outer[k] = np.percentile(radius[sector == k], WALL_PERCENTILE)
+    return np.where(radius >= outer[sector] - WALL_BAND_M, 1.0, float(interior_weight))
