@@ -61,10 +61,11 @@ def test_rotated_test_runs_keep_their_room(fitted, small_dataset):
 @pytest.mark.slow
 def test_calibration_is_held_out_and_is_what_the_scores_use(fitted, small_dataset):
     """Each room's statistics come from its runs scored in maps built without them: below the
-    in-sample scores of the same runs in the full map; the scores are driftmatch's, calibrated."""
+    in-sample scores of the same runs in the full map; the top score is the best room's, calibrated,
+    and the rooms keep driftmatch's order."""
     runs, labels = _train(small_dataset)
     legs = fitted.prepare(runs)
-    raw = DriftMatchClassifier(**{k: v for k, v in fitted.get_params().items() if k != "calibration"})
+    raw = DriftMatchClassifier(**{k: v for k, v in fitted.get_params().items() if k not in ("calibration", "interior_weight")})
     raw.fit(legs, labels)
     in_sample = raw.decision_function(legs)
     for r, label in enumerate(fitted.classes_):
@@ -72,9 +73,13 @@ def test_calibration_is_held_out_and_is_what_the_scores_use(fitted, small_datase
         assert fitted.calibration_[r, 0] < own.mean()
         assert 0 < fitted.calibration_[r, 1] < np.inf
     test = fitted.prepare(small_dataset.runs("test")[:8])
-    expected = (raw.decision_function(test) - fitted.calibration_[:, 0]) / fitted.calibration_[:, 1]
-    assert np.allclose(fitted.decision_function(test), expected)
-    assert np.array_equal(fitted.predict(test), fitted.classes_[np.argmax(expected, axis=1)])
+    plain = raw.decision_function(test)
+    best = np.argmax(plain, axis=1)
+    calibrated = (plain.max(axis=1) - fitted.calibration_[best, 0]) / fitted.calibration_[best, 1]
+    scores = fitted.decision_function(test)
+    assert np.allclose(scores.max(axis=1), calibrated)
+    assert np.allclose(scores - scores.max(axis=1, keepdims=True), plain - plain.max(axis=1, keepdims=True))
+    assert np.array_equal(fitted.predict(test), raw.predict(test))
 
 
 @pytest.mark.slow

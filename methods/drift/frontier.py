@@ -13,11 +13,11 @@ with other defaults and one more idea, each an option:
   the outermost ones of their bearing from the map's centroid (furniture, which may move) weigh
   ``interior_weight``, the outermost (walls, which do not) 1. Furniture does not move between
   training runs, so the spread over the runs cannot tell it from walls; where it lies can;
-- **a calibrated open-set score** (``calibration``): each room's score of a run is compared with
-  the scores its own training runs get, leave-one-run-out, from maps built without them
-  (``"shift"``: minus their mean; ``"zscore"``: and divided by their standard deviation). Only
-  training runs are used; a wrong room's map gives a stranger's run a score far below what that
-  room's own runs get, even where the raw likelihood is high (a lookalike room).
+- **a calibrated open-set score** (``calibration``): the best room's score of a run is compared
+  with the scores that room's own training runs get, leave-one-run-out, from maps built without
+  them (``"shift"``: minus their mean; ``"zscore"``: and divided by their standard deviation).
+  Only training runs are used; a stranger's run gets a score far below what its lookalike's own
+  runs get, even where the raw likelihood is high. The room chosen is driftmatch's.
 
 The defaults were chosen on tuning seeds 90-91 (``benchmark/configs/tuning_frontier.toml``,
 ``reports/tuning/frontier``); see the class docstring.
@@ -119,9 +119,23 @@ class FrontierMatchClassifier(DriftMatchClassifier):
         return self
 
     def decision_function(self, X: Sequence[Legs]) -> np.ndarray:
-        """driftmatch's scores, calibrated per room: ``(score - mean) / spread``, shape (n_sets, n_rooms)."""
+        """driftmatch's scores, each set's shifted so that its top is its best room's calibrated score.
+
+        The best room is driftmatch's (the argmax of the raw scores, so ``predict`` is
+        driftmatch's); its calibrated score is ``(score - mean) / spread`` with that room's
+        leave-one-run-out statistics, and every room's score of the set moves by the same amount,
+        so the order of the rooms is kept. (The argmax of the calibrated scores themselves lost
+        two thirds of the test sets on the tuning seeds: ``reports/tuning/frontier``.)
+
+        Returns
+        -------
+        ndarray of shape (n_sets, n_rooms)
+        """
         raw = super().decision_function(X)
-        return (raw - self.calibration_[:, 0]) / self.calibration_[:, 1]
+        best = np.argmax(raw, axis=1)
+        top = raw[np.arange(len(raw)), best]
+        calibrated = (top - self.calibration_[best, 0]) / self.calibration_[best, 1]
+        return raw + (calibrated - top)[:, None]
 
     def _field(self, points: np.ndarray, coarse: bool) -> Any:
         from gslbench.methods.drift.fields import build_field
