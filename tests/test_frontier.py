@@ -141,11 +141,11 @@ def test_wall_weights_keep_the_walls_and_weigh_down_the_furniture():
 @pytest.mark.slow
 def test_interior_weight_changes_the_maps_and_one_is_driftmatch(small_dataset):
     runs, labels = _train(small_dataset, step=2)
-    plain = DriftMatchClassifier(rotation_range_deg=180.0, rotation_step_deg=15.0)
-    plain.fit(plain.prepare(runs), labels)
-    one = FrontierMatchClassifier(calibration="none", interior_weight=1.0)
+    one = FrontierMatchClassifier(calibration="none", interior_weight=1.0, leg_correction=False)
     one.fit(one.prepare(runs), labels)
-    low = FrontierMatchClassifier(calibration="none", interior_weight=0.2)
+    plain = DriftMatchClassifier(**{k: v for k, v in one.get_params().items() if k not in ("calibration", "interior_weight")})
+    plain.fit(plain.prepare(runs), labels)
+    low = FrontierMatchClassifier(calibration="none", interior_weight=0.2, leg_correction=False)
     low.fit(low.prepare(runs), labels)
     test = plain.prepare(small_dataset.runs("test")[::4])
     assert np.array_equal(one.decision_function(test), plain.decision_function(test))

@@ -8,7 +8,8 @@ with other defaults and one more idea, each an option:
   degree, so the coarse step costs little accuracy and the full turn costs about as much as
   driftmatch's +-45 degrees at 5 degrees;
 - **per-leg turn corrections with a prior** (``leg_correction``, ``turn_prior_deg``,
-  ``max_turn_error_deg``): driftmatch's per-leg chain, its prior matched to a corruption level;
+  ``max_turn_error_deg``): driftmatch's per-leg chain, on by default, its prior matched to 36
+  degrees per turn;
 - **walls over furniture** (``interior_weight`` < 1): in every room's map, echoes well inside
   the outermost ones of their bearing from the map's centroid (furniture, which may move) weigh
   ``interior_weight``, the outermost (walls, which do not) 1. Furniture does not move between
@@ -52,8 +53,14 @@ class FrontierMatchClassifier(DriftMatchClassifier):
     rotation_step_deg, candidates, leg_correction, max_turn_error_deg, turn_step_deg,
     turn_prior_deg, window_legs, max_points, map_passes, map_margin_m
         As :class:`~gslbench.methods.drift.classifier.DriftMatchClassifier`; the defaults that
-        differ (``rotation_range_deg = 180``, ``rotation_step_deg = 15``) were chosen on tuning
-        seeds 90-91 (``reports/tuning/frontier``).
+        differ were chosen on tuning seeds 90-91 (``reports/tuning/frontier``, 60 test sets per
+        seed): ``rotation_range_deg = 180`` with ``rotation_step_deg = 15`` (100 % of the sets
+        with the start heading wrong by up to 180 degrees on both seeds, as with a 10-degree step,
+        and cheaper; driftmatch's +-45 degrees: 81.7 and 66.7 %); ``leg_correction = True`` with
+        ``turn_prior_deg = 12`` (sigma of the 6-sigma model at 36 degrees per turn, §2.2.2) and
+        ``max_turn_error_deg = 36``: at 36 degrees per turn 98.3 and 95.0 % against 93.3 and
+        90.0 % for the rigid placement, at the main condition one set lost on one seed, at
+        about twice the recall time.
     interior_weight : float
         Weight in the maps of the echoes inside the walls (module docstring); 1: driftmatch's maps.
     calibration : {"none", "shift", "zscore"}
@@ -77,10 +84,10 @@ class FrontierMatchClassifier(DriftMatchClassifier):
         rotation_range_deg: float = 180.0,
         rotation_step_deg: float = 15.0,
         candidates: int = 3,
-        leg_correction: bool = False,
-        max_turn_error_deg: float = 30.0,
+        leg_correction: bool = True,
+        max_turn_error_deg: float = 36.0,
         turn_step_deg: float = 1.0,
-        turn_prior_deg: float = 10.0,
+        turn_prior_deg: float = 12.0,
         window_legs: int = 8,
         max_points: int = 600,
         map_passes: int = 2,
