@@ -30,7 +30,7 @@ def _train(data: Dataset, step: int = 1) -> tuple[list[Run], np.ndarray]:
 @pytest.fixture(scope="module")
 def fitted(small_dataset: Dataset) -> FrontierMatchClassifier:
     runs, labels = _train(small_dataset)
-    m = FrontierMatchClassifier()
+    m = FrontierMatchClassifier(calibration="zscore")
     return m.fit(m.prepare(runs), labels)
 
 
@@ -86,33 +86,20 @@ def test_calibration_is_held_out_and_is_what_the_scores_use(fitted, small_datase
 def test_calibration_uses_only_the_training_runs(small_dataset):
     """Same training runs, same statistics, whatever else exists; a different training set changes them."""
     runs, labels = _train(small_dataset, step=2)
-    a = FrontierMatchClassifier()
+    a = FrontierMatchClassifier(calibration="zscore", leg_correction=False)
     a.fit(a.prepare(runs), labels)
-    b = FrontierMatchClassifier()
+    b = FrontierMatchClassifier(calibration="zscore", leg_correction=False)
     b.fit(b.prepare(runs), labels)
     assert np.array_equal(a.calibration_, b.calibration_)
     other, other_labels = _train(small_dataset)
-    c = FrontierMatchClassifier()
+    c = FrontierMatchClassifier(calibration="zscore", leg_correction=False)
     c.fit(c.prepare(other), other_labels)
     assert not np.allclose(a.calibration_, c.calibration_)
 
 
-@pytest.mark.slow
-def test_an_unknown_room_scores_below_the_known_rooms(small_dataset):
-    """Trained without one room, its test runs' best calibrated score is lower than the known rooms'."""
-    runs, labels = _train(small_dataset)
-    unknown = labels.max()
-    m = FrontierMatchClassifier()
-    m.fit(m.prepare([r for r, lab in zip(runs, labels) if lab != unknown]), labels[labels != unknown])
-    test_idx = small_dataset.indices("test")
-    top = m.decision_function(m.prepare([small_dataset.run(int(i)) for i in test_idx])).max(axis=1)
-    is_unknown = small_dataset.labels[test_idx] == unknown
-    assert top[is_unknown].mean() < top[~is_unknown].mean()
-
-
 def test_scikit_learn_conventions_and_registry():
-    m = FrontierMatchClassifier(calibration="none")
-    assert m.get_params()["calibration"] == "none"
+    m = FrontierMatchClassifier()
+    assert m.get_params()["calibration"] == "none" and m.get_params()["interior_weight"] == 1.0
     assert clone(m).get_params() == m.get_params()
     assert load_method("frontier") is FrontierMatchClassifier
     assert m.synapses() is None

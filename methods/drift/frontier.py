@@ -61,11 +61,16 @@ class FrontierMatchClassifier(DriftMatchClassifier):
         ``max_turn_error_deg = 36``: at 36 degrees per turn 98.3 and 95.0 % against 93.3 and
         90.0 % for the rigid placement, at the main condition one set lost on one seed, at
         about twice the recall time.
-    interior_weight : float
-        Weight in the maps of the echoes inside the walls (module docstring); 1: driftmatch's maps.
     calibration : {"none", "shift", "zscore"}
-        How each room's raw score (mean log-likelihood per point) is calibrated by the
-        leave-one-run-out scores of that room's training runs.
+        How the best room's raw score (mean log-likelihood per point) is calibrated by the
+        leave-one-run-out scores of that room's training runs. "none" was chosen on tuning seeds
+        90-91 with the storage room withheld (``reports/tuning/frontier_unknown``): the storage
+        room's sets rejected at 95 % acceptance of the known rooms' 83.3 % uncalibrated, 50.0 %
+        with "shift", 8.3 % with "zscore" (AUROC 0.978, 0.770, 0.761).
+    interior_weight : float
+        Weight in the maps of the echoes inside the walls (module docstring); 1: driftmatch's
+        maps. 1 was chosen on tuning seeds 90-91 with the furniture moved by up to 2 m
+        (``reports/tuning/frontier_furniture``): 0.5 changed nothing, 0.2 lost 13 points on seed 90.
 
     Attributes
     ----------
@@ -93,7 +98,7 @@ class FrontierMatchClassifier(DriftMatchClassifier):
         map_passes: int = 2,
         map_margin_m: float = 1.0,
         interior_weight: float = 1.0,
-        calibration: str = "zscore",
+        calibration: str = "none",
     ) -> None:
         super().__init__(
             cell_m=cell_m, bandwidth_m=bandwidth_m, coarse_cell_m=coarse_cell_m, coarse_bandwidth_m=coarse_bandwidth_m,
