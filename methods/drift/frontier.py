@@ -70,7 +70,8 @@ class FrontierMatchClassifier(DriftMatchClassifier):
     interior_weight : float
         Weight in the maps of the echoes inside the walls (module docstring); 1: driftmatch's
         maps. 1 was chosen on tuning seeds 90-91 with the furniture moved by up to 2 m
-        (``reports/tuning/frontier_furniture``): 0.5 changed nothing, 0.2 lost 13 points on seed 90.
+        (``reports/tuning/frontier_furniture``): 66.7 and 66.7 % at 1, 66.7 and 63.3 % at 0.5,
+        53.3 and 58.3 % at 0.2 (the furniture tells lookalike rooms apart).
 
     Attributes
     ----------
