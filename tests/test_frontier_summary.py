@@ -6,7 +6,7 @@ import json
 
 import pandas as pd
 
-from gslbench.benchmark.report.frontier import accuracy_rows, main, unknown_rows, write_summary
+from gslbench.benchmark.report.frontier import TARGETS, accuracy_rows, main, target_section, unknown_rows, write_summary
 
 
 def _row(method: str, seed: int, condition: str, accuracy: float, **extra) -> dict:
@@ -23,6 +23,12 @@ def test_accuracy_rows_pool_buildings_per_seed_and_rank_the_variants():
     assert list(table["method"]) == ["b", "a"]
     assert table["accuracy_pct"].tolist() == [90.0, 75.0]
     assert table["cost_ms"].iloc[0] == 0.5 + 10.0
+
+
+def test_cost_is_compared_with_driftmatchs_in_the_same_table():
+    rows = pd.DataFrame([_row("driftmatch", 0, "c", 0.9), {**_row("frontier", 0, "c", 1.0), "predict_s": 3.6}])
+    text = "\n".join(target_section(TARGETS[0], accuracy_rows(rows, "c")))
+    assert "| 20.5 | 1.95× |" in text and "| 10.5 | 1.00× |" in text
 
 
 def test_unknown_rows_reject_at_95_percent_known_acceptance():
@@ -45,6 +51,7 @@ def test_the_report_says_met_or_missed_by_how_much(tmp_path):
     text = write_summary(tmp_path).read_text(encoding="utf-8")
     assert "**missed by 0.89 points**" in text  # 98.00 against 98.89
     assert "f 100.00 %: **met**" in text
+    assert "| — |" in text  # no driftmatch in this folder: no cost ratio
     assert "### real furniture added (buildings, drawn): not run" in text
     assert text.rstrip().endswith("## What was tried")
 

@@ -101,6 +101,12 @@ def unknown_rows(results: pd.DataFrame) -> pd.DataFrame:
     return frame.sort_values("rejected_pct", ascending=False, kind="stable").reset_index(drop=True)
 
 
+def _ratio(cost_ms: float, table: pd.DataFrame) -> str:
+    """``cost_ms`` over driftmatch's (its default variant, same table), e.g. ``1.8×``; ``—`` without it."""
+    base = table[table["variant"] == "driftmatch"]["cost_ms"]
+    return f"{cost_ms / float(base.iloc[0]):.2f}×" if len(base) and float(base.iloc[0]) > 0 else "—"
+
+
 def _pm(value: float, ci: float) -> str:
     return f"{value:.2f}" if math.isnan(ci) else f"{value:.2f} ± {ci:.2f}"
 
@@ -114,11 +120,11 @@ def target_section(target: Target, table: pd.DataFrame) -> list[str]:
     best = table.iloc[0]
     lines = [f"### {target.name} (target ≥ {target.target_pct:g} %)", "",
              f"Best: {best['variant']} {best['accuracy_pct']:.2f} %: {_verdict(best['accuracy_pct'], target.target_pct)}.", "",
-             "| method | variant | seeds | accuracy % (mean ± 95 % CI) | ms per test set (prep. + predict) | train s |",
-             "|---|---|---|---|---|---|"]
+             "| method | variant | seeds | accuracy % (mean ± 95 % CI) | ms per test set (prep. + predict) | × driftmatch's | train s |",
+             "|---|---|---|---|---|---|---|"]
     for _, r in table.iterrows():
         lines.append(f"| {r['method']} | {r['variant']} | {r['seeds']} | {_pm(r['accuracy_pct'], r['accuracy_ci'])} "
-                     f"| {r['cost_ms']:.3g} | {r['train_s']:.3g} |")
+                     f"| {r['cost_ms']:.3g} | {_ratio(r['cost_ms'], table)} | {r['train_s']:.3g} |")
     return lines + [""]
 
 
@@ -130,11 +136,13 @@ def unknown_section(table: pd.DataFrame) -> list[str]:
              f"Best: {best['variant']} {best['rejected_pct']:.2f} % rejected "
              f"({_verdict(best['rejected_pct'], UNKNOWN_REJECTION_PCT)}), AUROC {best['auroc']:.3f} "
              f"({_verdict(best['auroc'], UNKNOWN_AUROC, '')}).", "",
-             "| method | variant | seeds | rejected % (mean ± 95 % CI) | AUROC | known rooms' accuracy % | ms per test set | train s |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| method | variant | seeds | rejected % (mean ± 95 % CI) | AUROC | known rooms' accuracy % | ms per test set "
+             "| × driftmatch's | train s |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for _, r in table.iterrows():
         lines.append(f"| {r['method']} | {r['variant']} | {r['seeds']} | {_pm(r['rejected_pct'], r['rejected_ci'])} "
-                     f"| {r['auroc']:.3f} | {r['closed_pct']:.2f} | {r['cost_ms']:.3g} | {r['train_s']:.3g} |")
+                     f"| {r['auroc']:.3f} | {r['closed_pct']:.2f} | {r['cost_ms']:.3g} | {_ratio(r['cost_ms'], table)} "
+                     f"| {r['train_s']:.3g} |")
     return lines + [""]
 
 
