@@ -111,8 +111,8 @@ def _pm(value: float, ci: float) -> str:
     return f"{value:.2f}" if math.isnan(ci) else f"{value:.2f} ± {ci:.2f}"
 
 
-def _verdict(best: float, target: float, unit: str = " points") -> str:
-    return "**met**" if best >= target - 1e-9 else f"**missed by {target - best:.2f}{unit}**"
+def _verdict(best: float, target: float, unit: str = " points", digits: int = 2) -> str:
+    return "**met**" if best >= target - 1e-9 else f"**missed by {target - best:.{digits}f}{unit}**"
 
 
 def target_section(target: Target, table: pd.DataFrame) -> list[str]:
@@ -135,13 +135,13 @@ def unknown_section(table: pd.DataFrame) -> list[str]:
              f"AUROC ≥ {UNKNOWN_AUROC:g})", "",
              f"Best: {best['variant']} {best['rejected_pct']:.2f} % rejected "
              f"({_verdict(best['rejected_pct'], UNKNOWN_REJECTION_PCT)}), AUROC {best['auroc']:.3f} "
-             f"({_verdict(best['auroc'], UNKNOWN_AUROC, '')}).", "",
+             f"({_verdict(best['auroc'], UNKNOWN_AUROC, '', 4)}); best AUROC of any variant {table['auroc'].max():.4f}.", "",
              "| method | variant | seeds | rejected % (mean ± 95 % CI) | AUROC | known rooms' accuracy % | ms per test set "
              "| × driftmatch's | train s |",
              "|---|---|---|---|---|---|---|---|---|"]
     for _, r in table.iterrows():
         lines.append(f"| {r['method']} | {r['variant']} | {r['seeds']} | {_pm(r['rejected_pct'], r['rejected_ci'])} "
-                     f"| {r['auroc']:.3f} | {r['closed_pct']:.2f} | {r['cost_ms']:.3g} | {_ratio(r['cost_ms'], table)} "
+                     f"| {r['auroc']:.4f} | {r['closed_pct']:.2f} | {r['cost_ms']:.3g} | {_ratio(r['cost_ms'], table)} "
                      f"| {r['train_s']:.3g} |")
     return lines + [""]
 
