@@ -31,6 +31,7 @@ import numpy as np
 from gslbench.datasets.axes import CORRUPTION_AXES, NONE_CONDITION, condition_name
 from gslbench.datasets.source import UNKNOWN, DataSource, Split
 from gslbench.methods.base import Method, load_method
+from gslbench.methods.shortlist import shortlist_recall
 
 from gslbench.benchmark.harness.config import TRAINING_CONDITION, Robustness
 from gslbench.benchmark.harness.matrix import Cell, canonical_json
@@ -214,10 +215,12 @@ def _test(estimator: Any, split: Split, cond: Condition, phase: _Phase, scores: 
     if y_pred.shape != y_true.shape:
         raise ValueError(f"predict returned {y_pred.shape} labels for {len(y_true)} test sets")
     y_pred = restore(y_pred, order)
+    phase.name = f"shortlists({cond.name})"
+    recall = shortlist_recall(estimator.shortlists(Xt), y_true[order]) if callable(getattr(estimator, "shortlists", None)) else None
     known = y_true != UNKNOWN
     out = {
         "n_test": len(y_true), "accuracy": float(np.mean(y_pred[known] == y_true[known])) if known.any() else None,
-        "prepare_ms_per_set": _ms_per_set(prepare_s, len(y_true)), "predict_s": predict_s,
+        "prepare_ms_per_set": _ms_per_set(prepare_s, len(y_true)), "predict_s": predict_s, "shortlist_recall": recall,
         "rooms": json.dumps(list(split.classes)),
         "y_true": json.dumps([int(v) for v in y_true]), "y_pred": json.dumps([int(v) for v in y_pred]),
     }

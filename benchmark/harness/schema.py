@@ -43,6 +43,8 @@ _RESULT_COLUMNS: dict[str, str] = {
     "pruned_connections": "INTEGER",      # connections removed by pruning after training; NULL: the method does not prune
     "score_threshold": "REAL",            # withheld classes only: the top-score threshold chosen on training data
                                           # (4-fold over the training sets, accepting 95 % of them); NULL otherwise
+    "shortlist_recall": "REAL",           # recall@k of a method's shortlist (``shortlists(X)``): the share of this row's
+                                          # test sets of trained classes whose true class is on it; NULL: no shortlist
 }
 
 

@@ -47,9 +47,12 @@ from gslbench.datasets.errors import InputError
 from gslbench.methods.base import Method
 from gslbench.methods.constraints import Boolean, Integer, Real
 from gslbench.methods.drift.legs import Legs, apply_transforms, split_legs, thin_legs
+from gslbench.methods.shortlist import DESCRIPTOR_SIZE, RoomIndex, run_descriptor, shortlist_size
 
 #: points of a run used by the rigid refinement of its global placements
 REFINE_POINTS = 200
+#: rooms fully aligned per test set by default (``shortlist``; chosen on tuning seeds 90-99, see the class docstring)
+DEFAULT_SHORTLIST = 20
 
 
 @dataclass(frozen=True)
@@ -104,6 +107,13 @@ class DriftMatchClassifier(Method):
         gross shifting, unregistered).
     map_margin_m : float
         Map lattice kept around the training points, metres.
+    shortlist : int
+        Rooms fully aligned per test set: the ``shortlist`` likeliest by a cheap
+        rotation-invariant descriptor (:mod:`gslbench.methods.shortlist`); 0, or at least the
+        number of rooms, aligns every room (exhaustive). Not the paper's (issue 15). The default
+        is chosen on tuning seeds (``benchmark/configs/tuning_shortlist.toml``,
+        ``reports/tuning/shortlist``); at 10 rooms it aligns every room, so the paper-sized
+        results are those of the exhaustive search.
 
     Attributes
     ----------
@@ -114,6 +124,8 @@ class DriftMatchClassifier(Method):
         Half-side of the square binned around a run's centroid in the global search, metres:
         the farthest a training point lies from its run's centroid, rounded up to a coarse cell
         (chosen on the training runs; it was a fixed 11 m set from the built-in rooms' sizes).
+    index_ : gslbench.methods.shortlist.RoomIndex
+        The training runs' descriptors, by room, for the shortlist.
     """
 
     def __init__(
@@ -134,6 +146,7 @@ class DriftMatchClassifier(Method):
         max_points: int = 600,
         map_passes: int = 2,
         map_margin_m: float = 1.0,
+        shortlist: int = DEFAULT_SHORTLIST,
     ) -> None:
         self.cell_m = cell_m
         self.bandwidth_m = bandwidth_m
@@ -151,6 +164,7 @@ class DriftMatchClassifier(Method):
         self.max_points = max_points
         self.map_passes = map_passes
         self.map_margin_m = map_margin_m
+        self.shortlist = shortlist
 
     _POSITIVE = [Real(0, closed="neither")]
     _NON_NEGATIVE = [Real(0)]
@@ -162,7 +176,7 @@ class DriftMatchClassifier(Method):
         "leg_correction": [Boolean()],
         "max_turn_error_deg": _NON_NEGATIVE, "turn_step_deg": _POSITIVE, "turn_prior_deg": _POSITIVE,
         "window_legs": [Integer(1)], "max_points": [Integer(1)], "map_passes": [Integer(0)],
-        "map_margin_m": _NON_NEGATIVE,
+        "map_margin_m": _NON_NEGATIVE, "shortlist": [Integer(0)],
     }
     # the numerical modules are imported when first needed, so that ``gslbench methods`` stays fast
     runtime_imports = ("gslbench.methods.drift.fields", "gslbench.methods.drift.global_search")
@@ -189,12 +203,21 @@ class DriftMatchClassifier(Method):
             fine.append(self._field(points, coarse=False))
             coarse.append(self._field(points, coarse=True))
         self.maps_ = _Maps(fine, CoarseBank.from_fields(coarse, self._radius()))
+        self.index_ = RoomIndex.build([leg.points for leg in legs], np.searchsorted(self.classes_, y), len(self.classes_))
         return self
+
+    def shortlists(self, X: Sequence[Legs]) -> np.ndarray:
+        """The rooms each set is fully aligned against, likeliest first, shape (n_sets, k), labels.
+
+        ``k`` is ``shortlist`` (the number of rooms when it is 0 or larger). The harness reads it
+        for recall@k (the share of sets whose true room is on the list); recall never sees labels.
+        """
+        self._check_fitted()
+        return self.classes_[self._shortlist_indices(_legs(X))]
 
     def decision_function(self, X: Sequence[Legs]) -> np.ndarray:
         """Recall: mean log-likelihood per point of each set under each room, shape (n_sets, n_rooms)."""
-        if not hasattr(self, "maps_"):
-            raise InputError("DriftMatchClassifier is not fitted; call fit(prepare(runs), labels) first")
+        self._check_fitted()
         return self._recall(_legs(X))
 
     def predict(self, X: Sequence[Legs]) -> np.ndarray:
@@ -202,6 +225,18 @@ class DriftMatchClassifier(Method):
         return self.classes_[np.argmax(self.decision_function(X), axis=1)]
 
     # ------------------------------------------------------------------ internals
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "maps_"):
+            raise InputError("DriftMatchClassifier is not fitted; call fit(prepare(runs), labels) first")
+
+    def _shortlist_indices(self, legs: list[Legs]) -> np.ndarray:
+        """Room indices aligned per set, shape (n_sets, k): the likeliest first, or all rooms in order."""
+        n_rooms = len(self.classes_)
+        k = shortlist_size(int(self.shortlist), n_rooms)
+        if k == n_rooms:
+            return np.broadcast_to(np.arange(n_rooms), (len(legs), n_rooms)).copy()
+        return self.index_.shortlist(np.array([run_descriptor(run.points) for run in legs]).reshape(-1, DESCRIPTOR_SIZE), k)
+
     def _radius(self) -> float:
         return self.radius_
 
@@ -290,10 +325,15 @@ class DriftMatchClassifier(Method):
         return base
 
     def _recall(self, legs: list[Legs]) -> np.ndarray:
+        """Scores of every set under every room; rooms off a set's shortlist score -inf."""
         scores = np.full((len(legs), len(self.classes_)), -np.inf)
+        rooms = self._shortlist_indices(legs)
+        exhaustive = rooms.shape[1] == len(self.classes_)
         for i, run in enumerate(legs):
             n = max(len(run.points), 1)
-            for r, (score, _) in enumerate(self._align(run, self.maps_)):
+            maps = self.maps_ if exhaustive else _Maps([self.maps_.fine[r] for r in rooms[i]], self.maps_.coarse.subset(rooms[i]))
+            visited = np.arange(len(self.classes_)) if exhaustive else rooms[i]
+            for r, (score, _) in zip(visited, self._align(run, maps)):
                 scores[i, r] = score / n + self.maps_.fine[r].floor
         return scores
 

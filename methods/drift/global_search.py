@@ -54,6 +54,10 @@ class CoarseBank:
         origins = np.array([[f.x0, f.y0] for f in fields])
         return cls(sp_fft.rfft2(padded.astype(np.float32), workers=1), origins, cell, size, radius)
 
+    def subset(self, rooms: np.ndarray) -> "CoarseBank":
+        """The bank of the given rooms only, in that order (same lattice: each room's scores unchanged)."""
+        return CoarseBank(self.spectra[rooms], self.origins[rooms], self.cell, self.size, self.radius)
+
 
 def global_candidates(points: np.ndarray, bank: CoarseBank, angles: np.ndarray, top_k: int) -> np.ndarray:
     """The best placements of a cloud in every room of ``bank``.

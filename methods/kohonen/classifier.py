@@ -30,6 +30,7 @@ import numpy as np
 from gslbench.datasets.errors import InputError
 from gslbench.methods.base import CloudMethod, Synapses
 from gslbench.methods.constraints import RANDOM_STATE, Boolean, Integer, ListOf, Options, Real
+from gslbench.methods.shortlist import DESCRIPTOR_SIZE, RoomIndex, run_descriptor, shortlist_size
 
 INITS = ("pca", "random")
 
@@ -51,11 +52,14 @@ class FineShifted:
     rotations_deg : ndarray of shape (n_sets, n_rooms)
         The chosen rotation about the cloud's centroid, applied before the translation
         (degrees; zero unless rotations are tried).
+    shortlisted : ndarray of shape (n_sets, n_rooms), bool, or None
+        The rooms each cloud was fine-shifted against (``shortlist``); None: every room.
     """
 
     clouds: list[np.ndarray]
     shifts: np.ndarray
     rotations_deg: np.ndarray
+    shortlisted: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.clouds)
@@ -115,6 +119,13 @@ class KohonenClassifier(CloudMethod):
         unpruned map's (94.17 %); it prunes about 27 % of the nodes (1.0 prunes half and scores
         88.33 %). The differences up to 0.75 are one or two validation sets: within noise.
         The former ``min_wins = 1`` (an absolute count) pruned no node on any seed.
+    shortlist : int
+        Rooms fine-shifted and scored per test set: the ``shortlist`` likeliest by a cheap
+        rotation-invariant descriptor (:mod:`gslbench.methods.shortlist`); the others score
+        ``inf``. 0 (default: the paper's method, unchanged), or at least the number of rooms,
+        visits every room. Not the paper's (issue 15): an option for many rooms; with it,
+        ``fit`` also builds one lookup table per room, so that a shortlisted room's search is
+        the same exact search on its own table.
     random_state : int, RandomState or None
         Seeds each room's map (initialisation and the order of training points).
 
@@ -131,11 +142,17 @@ class KohonenClassifier(CloudMethod):
         The nodes used at recall (all of them, or those surviving pruning).
     table_ : gslbench.methods.kohonen.fine_shift_table.DistanceTable or None
         Distance lookup tables of the fine-shift search (built in ``fit``; None without it).
+    room_tables_ : list of DistanceTable or None
+        One table per room, for the shortlisted search (None unless ``fine_shift`` and a
+        ``shortlist`` smaller than the number of rooms).
+    index_ : gslbench.methods.shortlist.RoomIndex
+        The training clouds' descriptors, by room, for the shortlist.
     """
 
     #: switches that leave the maps' training draws alone (recall-time search, pruning after
     #: training): variants differing only in them share a random_state, so they are paired
-    paired_params = ("fine_shift", "shift_range_m", "shift_step_m", "shift_rotations_deg", "prune_dormant", "min_win_share")
+    paired_params = ("fine_shift", "shift_range_m", "shift_step_m", "shift_rotations_deg", "prune_dormant", "min_win_share",
+                     "shortlist")
     parameter_constraints = {
         "map_shape": [ListOf(Integer(1), length=2, names=("rows", "cols"))],
         "sigma": [Real(0, closed="neither")],
@@ -148,6 +165,7 @@ class KohonenClassifier(CloudMethod):
         "shift_rotations_deg": [ListOf(Real(-180, 180))],
         "prune_dormant": [Boolean()],
         "min_win_share": [Real(0)],
+        "shortlist": [Integer(0)],
         "random_state": [*RANDOM_STATE],
     }
     runtime_imports = ("minisom", "scipy.spatial", "gslbench.methods.kohonen.fine_shift",
@@ -166,6 +184,7 @@ class KohonenClassifier(CloudMethod):
         shift_rotations_deg: tuple[float, ...] = (),
         prune_dormant: bool = True,
         min_win_share: float = 0.75,
+        shortlist: int = 0,
         random_state: int | np.random.RandomState | None = 0,
     ) -> None:
         self.map_shape = map_shape
@@ -179,6 +198,7 @@ class KohonenClassifier(CloudMethod):
         self.shift_rotations_deg = shift_rotations_deg
         self.prune_dormant = prune_dormant
         self.min_win_share = min_win_share
+        self.shortlist = shortlist
         self.random_state = random_state
 
     # ------------------------------------------------------------------ validation
@@ -243,13 +263,40 @@ class KohonenClassifier(CloudMethod):
                                  "lower min_win_share")
         self.nodes_ = [w[k] for w, k in zip(self.weights_, keep)]
         self.shifts_, self.rotations_ = shifts, rotations
-        self.table_ = None
+        self.table_ = self.room_tables_ = None
         if self.fine_shift:
             all_points = np.concatenate(clouds)
             n_steps = len(shift_offsets(float(self.shift_range_m), float(self.shift_step_m))) // 2
             extent = tuple(np.maximum(all_points.max(axis=0), 0.0))
             self.table_ = DistanceTable.build(self.nodes_, n_steps, float(self.shift_step_m), extent)
+            if self._n_visited() < len(self.nodes_):
+                self.room_tables_ = [DistanceTable.build([n], n_steps, float(self.shift_step_m), extent) for n in self.nodes_]
+        self.index_ = RoomIndex.build(clouds, np.searchsorted(self.classes_, y), len(self.classes_))
         return self
+
+    def _n_visited(self) -> int:
+        """Rooms fine-shifted and scored per set (all of them unless ``shortlist`` is smaller)."""
+        return shortlist_size(int(self.shortlist), len(self.classes_))
+
+    def _shortlist_indices(self, clouds: list[np.ndarray]) -> np.ndarray | None:
+        """Room indices visited per set, likeliest first, shape (n_sets, k); None: every room."""
+        k = self._n_visited()
+        if k == len(self.classes_):
+            return None
+        return self.index_.shortlist(np.array([run_descriptor(c) for c in clouds]).reshape(-1, DESCRIPTOR_SIZE), k)
+
+    def shortlists(self, X: Sequence[np.ndarray] | FineShifted) -> np.ndarray:
+        """The rooms each set is fine-shifted and scored against, shape (n_sets, k), labels.
+
+        Likeliest first; every room in label order when ``shortlist`` is 0 or at least the
+        number of rooms. The harness reads it for recall@k; recall never sees labels.
+        """
+        self._check_fitted()
+        clouds = X.clouds if isinstance(X, FineShifted) else _clouds(X)
+        rooms = self._shortlist_indices(clouds)
+        if rooms is None:
+            return np.broadcast_to(self.classes_, (len(clouds), len(self.classes_))).copy()
+        return self.classes_[rooms]
 
     def _train_map(self, points: np.ndarray, map_shape: tuple[int, int], seed: int) -> np.ndarray:
         """A trained map's nodes, shape (rows * cols, 2), metres.
@@ -287,13 +334,27 @@ class KohonenClassifier(CloudMethod):
         n_rooms = len(self.nodes_)
         shifts = np.zeros((len(clouds), n_rooms, 2))
         rotations = np.zeros((len(clouds), n_rooms))
+        rooms = self._shortlist_indices(clouds)
+        shortlisted = None
+        if rooms is not None:
+            shortlisted = np.zeros((len(clouds), n_rooms), dtype=bool)
+            np.put_along_axis(shortlisted, rooms, True, axis=1)
         if self.table_ is not None:
             for i, cloud in enumerate(clouds):
-                if len(cloud):
+                if not len(cloud):
+                    continue
+                if rooms is None:
                     found = fine_shift_search(cloud, self.nodes_, self.table_, self.shifts_, self.rotations_)
                     shifts[i] = self.shifts_[found.index % len(self.shifts_)]
                     rotations[i] = self.rotations_[found.index // len(self.shifts_)]
-        return FineShifted(clouds=clouds, shifts=shifts, rotations_deg=rotations)
+                    continue
+                if self.room_tables_ is None:
+                    raise InputError(f"shortlist = {self.shortlist}: this estimator was fitted without it; fit again with it set")
+                for r in rooms[i]:
+                    found = fine_shift_search(cloud, [self.nodes_[r]], self.room_tables_[r], self.shifts_, self.rotations_)
+                    shifts[i, r] = self.shifts_[found.index[0] % len(self.shifts_)]
+                    rotations[i, r] = self.rotations_[found.index[0] // len(self.shifts_)]
+        return FineShifted(clouds=clouds, shifts=shifts, rotations_deg=rotations, shortlisted=shortlisted)
 
     def scores(self, X: Sequence[np.ndarray] | FineShifted) -> np.ndarray:
         """Recall: the mean distance (metres) from each moved cloud's points to each room's nearest node.
@@ -301,8 +362,9 @@ class KohonenClassifier(CloudMethod):
         Returns
         -------
         ndarray of shape (n_sets, n_rooms)
-            Columns follow ``classes_``; an empty cloud scores ``inf`` everywhere. With fine
-            shifting, each score is the fine-shift search's best score, bit for bit.
+            Columns follow ``classes_``; an empty cloud scores ``inf`` everywhere, and so does a
+            room off a cloud's shortlist. With fine shifting, each score is the fine-shift
+            search's best score, bit for bit.
         """
         from gslbench.methods.kohonen.fine_shift import rotate_about_centroid
         from gslbench.methods.kohonen.nearest_node import compiled_score
@@ -316,6 +378,8 @@ class KohonenClassifier(CloudMethod):
             if len(cloud) == 0:
                 continue
             for r, nodes in enumerate(self.nodes_):
+                if moved.shortlisted is not None and not moved.shortlisted[i, r]:
+                    continue
                 angle, shift = float(moved.rotations_deg[i, r]), moved.shifts[i, r]
                 points = cloud if self.table_ is None else rotate_about_centroid(cloud, angle) + shift
                 out[i, r] = compiled_score(points, nodes)
