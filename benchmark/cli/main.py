@@ -127,6 +127,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     perf = sub.add_parser("perf", help="speed benchmarks, printed as ratios measured side by side")
     perf.add_argument("sections", nargs="*", help="sections to run (default: all)")
+    perf.add_argument("--sets", type=int, default=None, help="recall: test sets timed per N (default 60)")
+    perf.add_argument("--n", default=None, help="recall: room counts, comma-separated, 'all' for every room (default 10,30,100,all)")
     return parser
 
 
@@ -168,7 +170,7 @@ def dispatch(args: argparse.Namespace) -> int:
     if args.command == "perf":
         from gslbench.benchmark.perf.command import perf_command
 
-        return perf_command(args.sections)
+        return perf_command(args.sections, sets=args.sets, sizes=args.n)
     raise AssertionError(args.command)
 
 

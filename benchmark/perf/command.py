@@ -14,16 +14,32 @@ SECTIONS: dict[str, str] = {
     "simulator": "gslbench.benchmark.perf.simulator",
     "rfnn": "gslbench.benchmark.perf.rfnn",
     "fine_shift": "gslbench.benchmark.perf.fine_shift",
+    "recall": "gslbench.benchmark.perf.recall",
 }
 
 
-def perf_command(sections: list[str]) -> int:
-    """Run the named sections (all when empty); return 0."""
+def perf_command(sections: list[str], sets: int | None = None, sizes: str | None = None) -> int:
+    """Run the named sections (all when empty); return 0.
+
+    ``sets`` and ``sizes`` (``--sets``, ``--n``: comma-separated room counts or ``all``) are the
+    ``recall`` section's options; given without it, they are refused.
+    """
     chosen = sections or list(SECTIONS)
     for name in chosen:
         if name not in SECTIONS:
             raise InputError(f"perf section {name!r} unknown; choose from: {', '.join(SECTIONS)}")
+    if (sets is not None or sizes is not None) and "recall" not in chosen:
+        raise InputError("--sets and --n are options of the recall section; run gslbench perf recall --sets S --n 10,30")
+    options = {}
+    if sets is not None:
+        options["sets"] = sets
+    if sizes is not None:
+        options["sizes"] = [s.strip() for s in sizes.split(",") if s.strip()]
     for name in chosen:
         print(f"== perf: {name} ==", flush=True)
-        importlib.import_module(SECTIONS[name]).main()
+        module = importlib.import_module(SECTIONS[name])
+        if name == "recall":
+            module.main(**options)
+        else:
+            module.main()
     return 0

@@ -36,6 +36,7 @@ unregistered, ``leg_correction=True`` adds the per-leg chain (in the maps' regis
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -338,10 +339,16 @@ class DriftMatchClassifier(Method):
         return scores
 
 
+@functools.lru_cache(maxsize=64)
 def _square(reach: float, step: float) -> np.ndarray:
-    """Shifts of a square lattice ``-reach .. reach`` with the given step, shape (k, 2)."""
+    """Shifts of a square lattice ``-reach .. reach`` with the given step, shape (k, 2), read-only.
+
+    Cached: the refinement asks for the same few lattices for every candidate of every room.
+    """
     grid = step * np.arange(-np.floor(reach / step + 1e-9), np.floor(reach / step + 1e-9) + 1)
-    return np.array(np.meshgrid(grid, grid)).reshape(2, -1).T.copy()
+    out = np.array(np.meshgrid(grid, grid)).reshape(2, -1).T.copy()
+    out.flags.writeable = False
+    return out
 
 
 def _legs(X: Any) -> list[Legs]:
