@@ -23,7 +23,7 @@ def test_perf_recall_measures_each_variant_on_nested_room_subsets():
     rows = measure((train_runs, y_train), (test_runs, y_test), [2, 3], 4, variants, say=printed.append)
     assert printed == rows and [(r.n_rooms, r.label) for r in rows] == [(n, v.label) for n in (2, 3) for v in variants]
     for r in rows:
-        assert r.ms_per_set > 0 and 0 <= r.accuracy <= 1 and r.fit_s > 0
+        assert r.ms_per_set > 0 and r.cpu_ms_per_set > 0 and 0 <= r.accuracy <= 1 and r.fit_s > 0
     exhaustive, short, scan = rows[3:]
     assert exhaustive.recall == 1.0 and exhaustive.k == 3 and exhaustive.differs is None
     assert short.k == 1 and short.fit_s == exhaustive.fit_s  # one fit, the shortlist switched at recall

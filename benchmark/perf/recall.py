@@ -18,7 +18,8 @@ folder, the repository root; without them it says so in one line and measures no
   (preprocessing included, as the harness's ``prepare_ms_per_set`` + ``predict_s``);
 - one core: BLAS/OpenMP pools, numba and torch limited to one thread for the whole section.
 
-Printed per N and variant: fit seconds, recall ms per set, accuracy, recall@k of the shortlist
+Printed per N and variant: fit seconds, recall ms per set (wall, and CPU time of the process:
+on a busy machine the CPU time is the steadier figure), accuracy, recall@k of the shortlist
 (the share of sets whose true room is on it; the method never sees the labels), and for a
 shortlisted variant the sets whose prediction differs from its exhaustive twin. Target (issue
 15): driftmatch at N = all within 50 ms per set and within 1 point of exhaustive. Timings on a
@@ -85,6 +86,7 @@ class Row:
     label: str
     fit_s: float
     ms_per_set: float
+    cpu_ms_per_set: float
     accuracy: float
     recall: float | None
     k: int | None
@@ -126,13 +128,13 @@ def _one_core() -> Any:
     return stack
 
 
-def _recall_time(estimator: Any, runs: list[Run]) -> tuple[float, np.ndarray, Any]:
-    """Seconds of prepare + prepare_fitted + predict of ``runs``, the predictions, the prepared X."""
-    start = time.perf_counter()
+def _recall_time(estimator: Any, runs: list[Run]) -> tuple[float, float, np.ndarray, Any]:
+    """Wall and CPU seconds of prepare + prepare_fitted + predict of ``runs``, the predictions, the prepared X."""
+    start, cpu = time.perf_counter(), time.process_time()
     X = estimator.prepare(runs)
     X = estimator.prepare_fitted(X)
     y = np.asarray(estimator.predict(X))
-    return time.perf_counter() - start, y, X
+    return time.perf_counter() - start, time.process_time() - cpu, y, X
 
 
 def measure(
@@ -185,12 +187,12 @@ def measure(
                 fitted[key] = est, time.perf_counter() - start
             est, fit_s = fitted[key]
             est.set_params(**v.recall_params)
-            seconds, y_pred, X = _recall_time(est, runs_te)
+            seconds, cpu, y_pred, X = _recall_time(est, runs_te)
             predictions[v.label] = y_pred
             lists = est.shortlists(X) if callable(getattr(est, "shortlists", None)) else None
             recall = None if lists is None else shortlist_recall(lists, labels_te)
             differs = None if v.twin not in predictions else int(np.sum(predictions[v.twin] != y_pred))
-            row = Row(n, v.label, fit_s, seconds / len(te) * 1e3, float(np.mean(y_pred == labels_te)), recall,
+            row = Row(n, v.label, fit_s, seconds / len(te) * 1e3, cpu / len(te) * 1e3, float(np.mean(y_pred == labels_te)), recall,
                       None if lists is None else int(lists.shape[1]), differs)
             rows.append(row)
             say(row)
@@ -201,11 +203,12 @@ def format_row(row: Row) -> str:
     """One printed line of a row."""
     recall = "" if row.recall is None else f"{row.recall:8.1%} @{row.k:<4d}"
     differs = "" if row.differs is None else f" {row.differs} set(s) predicted otherwise than exhaustive"
-    return (f"{row.n_rooms:>5} {row.label:<26} {row.fit_s:>8.1f} {row.ms_per_set:>10.1f} {row.accuracy:>9.1%} "
+    return (f"{row.n_rooms:>5} {row.label:<26} {row.fit_s:>8.1f} {row.ms_per_set:>10.1f} {row.cpu_ms_per_set:>10.1f} "
+            f"{row.accuracy:>9.1%} "
             f"{recall:<15}{differs}")
 
 
-HEADER = f"{'N':>5} {'method':<26} {'fit s':>8} {'ms/set':>10} {'accuracy':>9} {'recall@k':<15}"
+HEADER = f"{'N':>5} {'method':<26} {'fit s':>8} {'ms/set':>10} {'CPU ms/set':>10} {'accuracy':>9} {'recall@k':<15}"
 
 
 def pooled_buildings(root: Path, test_per_room: int = TEST_PER_ROOM) -> Any:
@@ -244,13 +247,13 @@ def main(sets: int = DEFAULT_SETS, sizes: Sequence[str] = DEFAULT_SIZES, root: P
 
 
 def _print_exponents(rows: Sequence[Row]) -> None:
-    """The slope of log(ms per set) against log(N) per variant (least squares over the measured N)."""
+    """The slope of log(CPU ms per set) against log(N) per variant (least squares over the measured N)."""
     labels = list(dict.fromkeys(r.label for r in rows))
     parts = []
     for label in labels:
         mine = [r for r in rows if r.label == label]
         if len({r.n_rooms for r in mine}) >= 2:
-            slope = np.polyfit(np.log([r.n_rooms for r in mine]), np.log([r.ms_per_set for r in mine]), 1)[0]
+            slope = np.polyfit(np.log([r.n_rooms for r in mine]), np.log([r.cpu_ms_per_set for r in mine]), 1)[0]
             parts.append(f"{label} {slope:.2f}")
     if parts:
-        print("recall time ~ N^b, b: " + "; ".join(parts), flush=True)
+        print("recall CPU time per set ~ N^b, b: " + "; ".join(parts), flush=True)
