@@ -238,3 +238,18 @@ def test_validation_holds_out_each_rooms_last_training_runs(fake_data, monkeypat
     assert row["status"] == "ok" and (row["n_train"], row["n_test"]) == (9, 3)
     assert json.loads(row["y_true"]) == [0, 1, 2]
     assert (row["test_sonar"], row["test_rotation_deg"]) == (spec.train_corruption.sonar, spec.train_corruption.rotation_deg)
+
+
+class FirstTwoRooms(NearestCentroid):
+    """Says every set's shortlist is rooms 0 and 1 (whatever the set): recall@2 is the share of their sets."""
+
+    def shortlists(self, X):
+        return np.tile([0, 1], (len(X), 1))
+
+
+def test_shortlist_recall_is_stored_for_methods_with_a_shortlist(fake_data, monkeypatch):
+    use_methods(monkeypatch, **{"first-two": FirstTwoRooms, "nearest-centroid": NearestCentroid})
+    (row,) = run_cell(make_cell("first-two", {}), conditions(SOURCE, None), None)[1]
+    assert row["status"] == "ok" and row["shortlist_recall"] == pytest.approx(6 / 9)  # rooms 0, 1 of 0, 1, 2
+    (plain,) = run_cell(make_cell("nearest-centroid", {}), conditions(SOURCE, None), None)[1]
+    assert plain["shortlist_recall"] is None
