@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.distance import cdist, pdist
 
-from gslbench.methods.drift.classifier import DEFAULT_SHORTLIST, DriftMatchClassifier
+from gslbench.methods.drift.classifier import DEFAULT_SHORTLIST, RECOMMENDED_SHORTLIST, DriftMatchClassifier
 from gslbench.methods.kohonen.classifier import KohonenClassifier
 from gslbench.methods.shortlist import (
     PAIR_EDGES, PAIR_POINTS, RING_EDGES, RoomIndex, run_descriptor, shortlist_recall, shortlist_size,
@@ -76,11 +76,11 @@ def tiny():
 def test_driftmatch_shortlist_of_all_rooms_is_the_exhaustive_search(tiny):
     train, y, test, y_test = tiny
     n_rooms = len(np.unique(y))
-    assert DEFAULT_SHORTLIST >= 10  # the paper's ten rooms are all aligned at the default
+    assert DEFAULT_SHORTLIST == 0 and RECOMMENDED_SHORTLIST >= 10  # exhaustive by default; ten rooms all aligned at the tuned k
     exhaustive = DriftMatchClassifier(shortlist=0)
     Xt = exhaustive.prepare(test)
     reference = exhaustive.fit(exhaustive.prepare(train), y).decision_function(Xt)
-    for k in (n_rooms, DEFAULT_SHORTLIST):  # the shortlist is a recall-time switch: the same fitted maps
+    for k in (n_rooms, RECOMMENDED_SHORTLIST):  # the shortlist is a recall-time switch: the same fitted maps
         model = exhaustive.set_params(shortlist=k)
         assert np.array_equal(model.decision_function(Xt), reference)
         assert model.shortlists(Xt).shape == (len(test), n_rooms)

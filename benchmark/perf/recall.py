@@ -63,9 +63,9 @@ class Variant:
 
 def default_variants() -> list[Variant]:
     """driftmatch and the Kohonen exhaustive and shortlisted (one fit each), then scancontext, rfnn, mlp, cnn."""
-    from gslbench.methods.drift.classifier import DEFAULT_SHORTLIST
+    from gslbench.methods.drift.classifier import RECOMMENDED_SHORTLIST
 
-    k = DEFAULT_SHORTLIST
+    k = RECOMMENDED_SHORTLIST
     return [
         Variant("driftmatch shortlist=0", "driftmatch", {}, {"shortlist": 0}),
         Variant(f"driftmatch shortlist={k}", "driftmatch", {}, {"shortlist": k}, twin="driftmatch shortlist=0"),

@@ -52,8 +52,11 @@ from gslbench.methods.shortlist import DESCRIPTOR_SIZE, RoomIndex, run_descripto
 
 #: points of a run used by the rigid refinement of its global placements
 REFINE_POINTS = 200
-#: rooms fully aligned per test set by default (``shortlist``; chosen on tuning seed 90, see the class docstring)
-DEFAULT_SHORTLIST = 10
+#: rooms fully aligned per test set by default: 0, every room (exhaustive), so that every committed
+#: result, including classifications of up to 61 rooms (reports/buildings), stays as it was made
+DEFAULT_SHORTLIST = 0
+#: the shortlist length chosen on tuning seed 90 for large room sets (reports/tuning/shortlist)
+RECOMMENDED_SHORTLIST = 10
 
 
 @dataclass(frozen=True)
@@ -111,8 +114,9 @@ class DriftMatchClassifier(Method):
     shortlist : int
         Rooms fully aligned per test set: the ``shortlist`` likeliest by a cheap
         rotation-invariant descriptor (:mod:`gslbench.methods.shortlist`); 0, or at least the
-        number of rooms, aligns every room (exhaustive). Not the paper's (issue 15). 10 was
-        chosen on tuning seed 90 (``benchmark/configs/tuning_shortlist.toml``,
+        number of rooms, aligns every room (exhaustive, the default: it keeps every committed
+        result as made). Not the paper's (issue 15). For large room sets, 10
+        (``RECOMMENDED_SHORTLIST``) was chosen on tuning seed 90 (``benchmark/configs/tuning_shortlist.toml``,
         ``reports/tuning/shortlist``: the ten buildings pooled, 225 rooms, 450 held-out runs at
         the training corruption): k = 10, 20 and 40 all scored 74.67 % with recall@k 99.6, 100
         and 100 %, k = 5 74.89 % with recall 94.4 %; rule: the smallest k >= 10 within 1 point of
