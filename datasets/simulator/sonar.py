@@ -90,6 +90,14 @@ def cone_offsets(beam_deg: float, sub_rays: int) -> np.ndarray:
     return np.linspace(-half, half, sub_rays)
 
 
+@numba.njit(cache=True, inline="always")
+def _diamond(x, y):
+    """Diamond angle of the vector (x, y): in [0, 4), increasing with its bearing (0 along +x)."""
+    if y >= 0.0:
+        return y / (x + y) if x >= 0.0 else 1.0 - x / (-x + y)
+    return 2.0 - y / (-x - y) if x < 0.0 else 3.0 + x / (x - y)
+
+
 @numba.njit(cache=True)
 def _nearest(ox, oy, dx, dy, segs, dmin, items, q, count, skip_a, skip_b, limit):
     """Nearest edge hit closer than ``limit`` along a unit ray, among ``items[q, :count]``.
@@ -141,7 +149,7 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
         Incidence-angle cutoff of specular echoes.
     min_range, max_range : float
     n_sectors : int
-        Angular sectors of the edge culling.
+        Sectors of the edge and corner culling (equal steps of the diamond angle).
 
     Returns
     -------
@@ -154,25 +162,30 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
     half = max(abs(cone[0]), abs(cone[-1]))
     cos_cut = np.cos(cutoff_rad)
     two_pi = 2.0 * np.pi
-    per_rad = n_sectors / two_pi
-    pad = 1e-9
+    per_unit = n_sectors / 4.0  # sectors per diamond-angle unit
+    pad = 1e-9  # diamond-angle units: far above rounding and the bearing test's 1e-12 rad
+    far2 = (max_range * (1.0 + 1e-6)) ** 2  # squared distances surely beyond max_range
     out = np.full((n_f, n_t), np.nan)
-    # sub-ray bearings relative to the heading: unit vectors and sector offsets (made >= 0)
+    # sub-ray bearings relative to the heading, and the cones' edges, as unit vectors
     n_r = n_t * n_sub
     rel_c = np.empty(n_r)
     rel_s = np.empty(n_r)
-    rel_sec = np.empty(n_r)
     for i in range(n_t):
         for j in range(n_sub):
             a = ring[i] + cone[j]
             rel_c[i * n_sub + j] = np.cos(a)
             rel_s[i * n_sub + j] = np.sin(a)
-            rel_sec[i * n_sub + j] = (a % two_pi) * per_rad
+    edge_c = np.empty((n_t, 2))
+    edge_s = np.empty((n_t, 2))
+    for i in range(n_t):
+        edge_c[i, 0], edge_s[i, 0] = np.cos(ring[i] - half), np.sin(ring[i] - half)
+        edge_c[i, 1], edge_s[i, 1] = np.cos(ring[i] + half), np.sin(ring[i] + half)
     sec_count = np.zeros(n_sectors, dtype=np.int64)
     sec_items = np.empty((n_sectors, n_s), dtype=np.int64)
+    sec_bound = np.empty(n_sectors)  # per sector: the largest echo distance of a cone covering it
     dmin = np.empty(n_s)
-    v_ang = np.empty(n_v)
-    v_dist = np.empty(n_v)
+    v_dia = np.empty(n_v)
+    v_stamp = np.full(n_v, -1, dtype=np.int64)  # the firing whose diamond angle v_dia holds
     best = np.empty(n_t)
     v_first = np.full(n_v, -1, dtype=np.int64)  # the two edges ending at each vertex
     v_second = np.full(n_v, -1, dtype=np.int64)
@@ -183,31 +196,45 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
                 v_first[v] = s
             else:
                 v_second[v] = s
+    # edges beyond range of the box around every firing of the call are never in range
+    active = np.empty(n_s, dtype=np.int64)
+    n_active = 0
+    if n_f > 0:
+        px0, px1, py0, py1 = poses[:, 0].min(), poses[:, 0].max(), poses[:, 1].min(), poses[:, 1].max()
+        for s in range(n_s):
+            gx = max(0.0, min(segs[s, 0], segs[s, 2]) - px1, px0 - max(segs[s, 0], segs[s, 2]))
+            gy = max(0.0, min(segs[s, 1], segs[s, 3]) - py1, py0 - max(segs[s, 1], segs[s, 3]))
+            if gx * gx + gy * gy <= far2:
+                active[n_active] = s
+                n_active += 1
     rays = 0
     for f in range(n_f):
         ox, oy, heading = poses[f, 0], poses[f, 1], poses[f, 2]
         ch, sh = np.cos(heading), np.sin(heading)
-        h_sec = (heading % two_pi) * per_rad
-        for v in range(n_v):
-            vx, vy = verts[v, 0] - ox, verts[v, 1] - oy
-            v_ang[v] = np.arctan2(vy, vx)
-            v_dist[v] = np.hypot(vx, vy)
-        for s in range(n_s):  # distance of each edge from the robot
+        # bin every edge in range into the sectors its angular extent covers
+        sec_count[:] = 0
+        for k in range(n_active):
+            s = active[k]
             ax, ay = segs[s, 0] - ox, segs[s, 1] - oy
             ex, ey = segs[s, 2] - segs[s, 0], segs[s, 3] - segs[s, 1]
             t = min(1.0, max(0.0, -(ax * ex + ay * ey) / (ex * ex + ey * ey)))
-            dmin[s] = np.hypot(ax + t * ex, ay + t * ey)
-        # bin every edge into the sectors its angular extent covers
-        sec_count[:] = 0
-        for s in range(n_s):
+            cx, cy = ax + t * ex, ay + t * ey
+            if cx * cx + cy * cy > far2:  # surely beyond range (dmin is then never read)
+                continue
+            dmin[s] = np.hypot(cx, cy)
             if dmin[s] > max_range:  # beyond range: neither its echo nor its shadow can matter
                 continue
-            a0, a1 = v_ang[seg_vertex[s, 0]], v_ang[seg_vertex[s, 1]]
-            span = (a1 - a0 + np.pi) % two_pi - np.pi
-            lo = a0 if span >= 0 else a1
-            k0 = int(((lo - pad) % two_pi) * per_rad)
-            k_n = int((abs(span) + 2 * pad) * per_rad) + 2
-            for k in range(min(k_n, n_sectors)):
+            va, vb = seg_vertex[s, 0], seg_vertex[s, 1]
+            for v in (va, vb):
+                if v_stamp[v] != f:
+                    v_dia[v] = _diamond(verts[v, 0] - ox, verts[v, 1] - oy)
+                    v_stamp[v] = f
+            # the edge subtends less than a half turn: from a to b counterclockwise when a x b >= 0
+            bx, by = segs[s, 2] - ox, segs[s, 3] - oy
+            lo, hi = (v_dia[va], v_dia[vb]) if ax * by - ay * bx >= 0.0 else (v_dia[vb], v_dia[va])
+            k0 = int(((lo - pad) % 4.0) * per_unit) % n_sectors
+            k1 = int(((hi + pad) % 4.0) * per_unit) % n_sectors
+            for k in range((k1 - k0) % n_sectors + 1):
                 q = (k0 + k) % n_sectors
                 sec_items[q, sec_count[q]] = s
                 sec_count[q] += 1
@@ -218,7 +245,7 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
             for j in range(n_sub):
                 r = i * n_sub + j
                 dx, dy = rel_c[r] * ch - rel_s[r] * sh, rel_s[r] * ch + rel_c[r] * sh
-                q = int(h_sec + rel_sec[r]) % n_sectors
+                q = min(int(_diamond(dx, dy) * per_unit), n_sectors - 1)
                 t, s = _nearest(ox, oy, dx, dy, segs, dmin, sec_items, q, sec_count[q], -1, -1, min(b, reach))
                 rays += 1
                 if s >= 0 and abs(dx * normals[s, 0] + dy * normals[s, 1]) >= cos_cut:
@@ -226,13 +253,31 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
             best[i] = b
         # corners: in range, in line of sight (its own two edges cannot hide it), inside a cone
         if half > 0.0:
+            # a corner can only shorten a cone that contains it: skip, before its exact bearing,
+            # a corner no nearer than every cone covering its sector (best only shrinks below)
+            sec_bound[:] = 0.0
+            for i in range(n_t):
+                lo = _diamond(edge_c[i, 0] * ch - edge_s[i, 0] * sh, edge_s[i, 0] * ch + edge_c[i, 0] * sh) - pad
+                hi = _diamond(edge_c[i, 1] * ch - edge_s[i, 1] * sh, edge_s[i, 1] * ch + edge_c[i, 1] * sh) + pad
+                k0 = int((lo % 4.0) * per_unit) % n_sectors
+                k1 = int((hi % 4.0) * per_unit) % n_sectors
+                for k in range((k1 - k0) % n_sectors + 1):
+                    q = (k0 + k) % n_sectors
+                    sec_bound[q] = max(sec_bound[q], best[i])
             for v in range(n_v):
-                d = v_dist[v]
+                vx, vy = verts[v, 0] - ox, verts[v, 1] - oy
+                d2 = vx * vx + vy * vy
+                if d2 > far2:
+                    continue
+                q = min(int(_diamond(vx, vy) * per_unit), n_sectors - 1)
+                if d2 >= sec_bound[q] * sec_bound[q] * (1.0 + 1e-6):
+                    continue
+                d = np.hypot(vx, vy)
                 if d < min_range or d > max_range:
                     continue
                 # the corner matters only to cones that contain it and have no nearer echo yet:
                 # test its line of sight only then (the result is the same, with fewer rays)
-                bearing = (v_ang[v] - heading) % two_pi  # in [0, 2 pi), as the ring
+                bearing = (np.arctan2(vy, vx) - heading) % two_pi  # in [0, 2 pi), as the ring
                 wanted = False
                 for i in range(n_t):
                     off = bearing - ring[i]
@@ -245,8 +290,7 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
                         break
                 if not wanted:
                     continue
-                q = int((v_ang[v] % two_pi) * per_rad) % n_sectors
-                dx, dy = (verts[v, 0] - ox) / d, (verts[v, 1] - oy) / d
+                dx, dy = vx / d, vy / d
                 t, _ = _nearest(ox, oy, dx, dy, segs, dmin, sec_items, q, sec_count[q], v_first[v], v_second[v], d)
                 rays += 1
                 if t != np.inf:
