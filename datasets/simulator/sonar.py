@@ -17,11 +17,16 @@ Echo model (after Kuc [24], Barshan & Kuc [1] and the Polaroid 6500 data [33]):
 
 The transducers sit at the robot's centre, evenly spaced from its heading.
 
-Speed: one compiled kernel per run loops over firings. Per firing it computes every
-vertex's bearing and every edge's distance once, bins each edge into the angular sectors it
-covers as seen from the robot, and casts each ray only against the edges of its sector,
-skipping those farther than the best hit so far. A corner's line of sight is tested only
-when it lies in a cone that has no nearer echo yet (it could change nothing otherwise). Rays
+Speed: one compiled kernel per run loops over firings. Edges farther than ``max_range`` from
+the box around the run's firings are dropped once. Per firing it computes each remaining
+edge's distance (a squared-distance test first), bins each edge in range into the angular
+sectors it covers as seen from the robot (sectors of the diamond angle, a monotone stand-in
+for the bearing without a trigonometric call), and casts each ray only against the edges of
+its sector, skipping those farther than the best hit so far. A corner's line of sight is
+tested only when it lies in a cone that has no nearer echo yet (it could change nothing
+otherwise); corners farther than every cone covering their sector are skipped before their
+exact bearing is computed. The culling changes which edges are tested, never the arithmetic
+of a test, so the ranges are those of a plain scan (``tests/test_raycast_exact.py``). Rays
 per second count every sub-ray and every corner line-of-sight ray cast.
 """
 
