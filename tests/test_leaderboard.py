@@ -59,3 +59,17 @@ def test_the_committed_leaderboard_is_current():
         pytest.skip("reports/README.md is not in this checkout")
     assert (REPORTS / "README.md").read_text(encoding="utf-8") == leaderboard(REPORTS), (
         "reports/README.md is stale: run `gslbench leaderboard reports` after regenerating a report")
+
+
+def test_the_leaderboard_replaces_a_link_and_never_writes_through_it(reports, tmp_path):
+    outside = tmp_path / "outside.md"
+    outside.write_text("not gslbench's\n", encoding="utf-8")
+    target = reports / "linked.md"
+    target.symlink_to(outside)
+    try:
+        assert main(["leaderboard", str(reports), "--out", str(target)]) == 0
+        assert outside.read_text(encoding="utf-8") == "not gslbench's\n"  # the file the link named is untouched
+        assert not target.is_symlink() and target.read_text(encoding="utf-8") == leaderboard(reports)
+        assert not [p for p in reports.iterdir() if p.name.startswith(".linked.md.")]  # no temporary left
+    finally:
+        target.unlink()

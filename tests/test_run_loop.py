@@ -91,3 +91,42 @@ def test_an_unknown_method_name_is_refused_in_one_line(tmp_path, capsys):
     assert err.endswith("has no [[method]] of that name; choose one of: raises-in-fit, nearest-centroid")
     assert len(err.splitlines()) == 1
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("name", ["run.log", "errors.log"])
+def test_a_log_that_is_a_link_is_refused_and_its_target_untouched(tmp_path, name):
+    from gslbench.benchmark.harness.logs import RunLogs
+    from gslbench.datasets.errors import InputError
+
+    out, outside = tmp_path / "out", tmp_path / "outside.txt"
+    out.mkdir()
+    outside.write_text("not gslbench's\n")
+    (out / name).symlink_to(outside)
+    with pytest.raises(InputError, match=f"{name}: is a symbolic link"):
+        RunLogs(out, "r1")
+    (out / name).unlink()
+    logs = RunLogs(out, "r1")
+    (out / name).symlink_to(outside)  # planted after the run started: the append is refused as well
+    with pytest.raises(InputError, match="is a symbolic link"):
+        logs.failed("v", 0, "cell", "boom", "Traceback ...\n")
+    assert outside.read_text() == "not gslbench's\n"
+
+
+def test_logs_append_whole_records(tmp_path):
+    from gslbench.benchmark.harness.logs import RunLogs
+
+    logs = RunLogs(tmp_path, "r1")
+    logs.line("first\nline")
+    RunLogs(tmp_path, "r2").skipped("v", 1, "cell", "a reason")
+    lines = (tmp_path / "run.log").read_text().splitlines()
+    assert len(lines) == 2 and lines[0].endswith("r1 first line") and " r2 skipped v seed=1 (cell cell): a reason" in lines[1]
+
+
+def test_a_run_into_an_out_whose_log_is_a_link_exits_2_and_writes_nothing_through_it(tmp_path, capsys):
+    out, outside = tmp_path / "out", tmp_path / "outside.txt"
+    out.mkdir()
+    outside.write_text("not gslbench's\n")
+    (out / "run.log").symlink_to(outside)
+    assert main(["run", str(write_config(tmp_path)), "--out", str(out), "--quiet", "--no-report"]) == 2
+    assert "run.log: is a symbolic link" in capsys.readouterr().err
+    assert outside.read_text() == "not gslbench's\n"

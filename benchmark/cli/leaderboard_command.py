@@ -21,6 +21,7 @@ import pandas as pd
 from tabulate import tabulate
 
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.safe_io import write_text
 
 from gslbench.benchmark.harness.results_reader import read_results
 from gslbench.benchmark.report import result_tables as rt
@@ -105,7 +106,6 @@ def leaderboard_command(reports: Path, out: Path | None = None) -> int:
     if out.suffix.lower() != ".md":
         raise InputError(f"--out {out}: the leaderboard is markdown; give a path ending in .md")
     text = leaderboard(reports)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text, encoding="utf-8")
+    write_text(out, text, out.parent)  # atomic; a link at the target is replaced, never followed
     print(out)
     return 0

@@ -16,6 +16,7 @@ from gslbench.datasets.buildings.generate import classes
 from gslbench.datasets.buildings.simulate import BuildingRoomModel
 from gslbench.datasets.buildings.spec import BuildingsSpec
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.safe_io import atomic_write
 from gslbench.datasets.simulator.corruption import stream_keys
 from gslbench.datasets.simulator.generate import SPLIT_IDS, simulate_run
 from gslbench.datasets.simulator.spec import Corruption
@@ -72,8 +73,7 @@ def draw_building_figure(building: Building, out: Path | None) -> Path:
                  + (f", {len(building.left_out)} left out (larger than the problem space)" if building.left_out else ""))
     fig.tight_layout()
     path = Path(out) if out is not None else Path(f"{building.name}.png")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    atomic_write(path, lambda f: fig.savefig(f, dpi=110, format="png"), root=path.parent if out is not None else Path.cwd())
     plt.close(fig)
     return path
 
@@ -101,8 +101,7 @@ def draw_building_room_figure(spec: BuildingsSpec, building: Building, room: Bui
                  f"test furniture {spec.test_furniture}, seed {sim.seed})")
     fig.tight_layout()
     path = Path(out) if out is not None else Path(f"{room.name.replace('/', '-')}.png")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    atomic_write(path, lambda f: fig.savefig(f, dpi=110, format="png"), root=path.parent if out is not None else Path.cwd())
     plt.close(fig)
     return path
 

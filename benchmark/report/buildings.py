@@ -26,6 +26,7 @@ import pandas as pd
 from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report.context import ReportContext
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.safe_io import atomic_write
 
 MAPS_SOURCE = (
     "The floor maps are the test maps of Bormann, Jordan, Li, Hampp and Hägele, \"Room Segmentation: Survey, "
@@ -169,7 +170,7 @@ def _confusion(ctx: ReportContext, t: pd.DataFrame, building: str, variant: str,
         ax.set_ylabel("true room")
         ax.set_title(f"{building}: {variant} ({label})", fontsize=9)
         fig.tight_layout()
-        fig.savefig(path, dpi=100, metadata={"Software": None})
+        atomic_write(path, lambda f: fig.savefig(f, dpi=100, format="png", metadata={"Software": None}), path.parent)
         plt.close(fig)
 
     caption = (f"Hardest building: {building} (the lowest best-method accuracy at {label}); confusion matrix of its best "
@@ -197,7 +198,7 @@ def _gallery(ctx: ReportContext, loaded: dict, source, building: str) -> str:
         draw_building_map(ax, b)
         ax.set_title(f"{building}: {len(b.rooms)} rooms numbered; left out (too large) in red")
         fig.tight_layout()
-        fig.savefig(path, dpi=90, metadata={"Software": None})
+        atomic_write(path, lambda f: fig.savefig(f, dpi=90, format="png", metadata={"Software": None}), path.parent)
         plt.close(fig)
 
     out.append(ctx.figure(f"buildings_map_{building}.png", f"{building} with its rooms numbered (map.png in grey).", draw_map))
@@ -221,7 +222,7 @@ def _gallery(ctx: ReportContext, loaded: dict, source, building: str) -> str:
                 ax.set_xticks([])
                 ax.set_yticks([])
             fig.tight_layout()
-            fig.savefig(path, dpi=90, metadata={"Software": None})
+            atomic_write(path, lambda f: fig.savefig(f, dpi=90, format="png", metadata={"Software": None}), path.parent)
             plt.close(fig)
 
         caption = (f"Characters of lookalike rooms of {building} (rooms {', '.join(str(r.number) for r in group)}): one test "
