@@ -103,6 +103,16 @@ def _diamond(x, y):
     return 2.0 - y / (-x - y) if x < 0.0 else 3.0 + x / (x - y)
 
 
+@numba.njit(cache=True, inline="always")
+def _sector(p, per_unit, n_sectors):
+    """The sector of diamond angle ``p`` (taken modulo 4; ``p`` within one turn of [0, 4))."""
+    if p < 0.0:
+        p += 4.0
+    elif p >= 4.0:
+        p -= 4.0
+    return min(int(p * per_unit), n_sectors - 1)
+
+
 @numba.njit(cache=True)
 def _nearest(ox, oy, dx, dy, segs, dmin, items, q, count, skip_a, skip_b, limit):
     """Nearest edge hit closer than ``limit`` along a unit ray, among ``items[q, :count]``.
@@ -188,6 +198,8 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
     sec_count = np.zeros(n_sectors, dtype=np.int64)
     sec_items = np.empty((n_sectors, n_s), dtype=np.int64)
     sec_bound = np.empty(n_sectors)  # per sector: the largest echo distance of a cone covering it
+    sec_cones = np.empty((n_sectors, n_t), dtype=np.int64)  # ... and those cones
+    sec_n_cones = np.zeros(n_sectors, dtype=np.int64)
     dmin = np.empty(n_s)
     v_dia = np.empty(n_v)
     v_stamp = np.full(n_v, -1, dtype=np.int64)  # the firing whose diamond angle v_dia holds
@@ -237,12 +249,14 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
             # the edge subtends less than a half turn: from a to b counterclockwise when a x b >= 0
             bx, by = segs[s, 2] - ox, segs[s, 3] - oy
             lo, hi = (v_dia[va], v_dia[vb]) if ax * by - ay * bx >= 0.0 else (v_dia[vb], v_dia[va])
-            k0 = int(((lo - pad) % 4.0) * per_unit) % n_sectors
-            k1 = int(((hi + pad) % 4.0) * per_unit) % n_sectors
-            for k in range((k1 - k0) % n_sectors + 1):
-                q = (k0 + k) % n_sectors
+            k0, k1 = _sector(lo - pad, per_unit, n_sectors), _sector(hi + pad, per_unit, n_sectors)
+            q = k0
+            while True:
                 sec_items[q, sec_count[q]] = s
                 sec_count[q] += 1
+                if q == k1:
+                    break
+                q = q + 1 if q + 1 < n_sectors else 0
         # specular echoes: nearest valid sub-ray of each beam
         for i in range(n_t):
             b = np.inf
@@ -261,14 +275,19 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
             # a corner can only shorten a cone that contains it: skip, before its exact bearing,
             # a corner no nearer than every cone covering its sector (best only shrinks below)
             sec_bound[:] = 0.0
+            sec_n_cones[:] = 0
             for i in range(n_t):
                 lo = _diamond(edge_c[i, 0] * ch - edge_s[i, 0] * sh, edge_s[i, 0] * ch + edge_c[i, 0] * sh) - pad
                 hi = _diamond(edge_c[i, 1] * ch - edge_s[i, 1] * sh, edge_s[i, 1] * ch + edge_c[i, 1] * sh) + pad
-                k0 = int((lo % 4.0) * per_unit) % n_sectors
-                k1 = int((hi % 4.0) * per_unit) % n_sectors
-                for k in range((k1 - k0) % n_sectors + 1):
-                    q = (k0 + k) % n_sectors
+                k0, k1 = _sector(lo, per_unit, n_sectors), _sector(hi, per_unit, n_sectors)
+                q = k0
+                while True:
                     sec_bound[q] = max(sec_bound[q], best[i])
+                    sec_cones[q, sec_n_cones[q]] = i
+                    sec_n_cones[q] += 1
+                    if q == k1:
+                        break
+                    q = q + 1 if q + 1 < n_sectors else 0
             for v in range(n_v):
                 vx, vy = verts[v, 0] - ox, verts[v, 1] - oy
                 d2 = vx * vx + vy * vy
@@ -284,7 +303,8 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
                 # test its line of sight only then (the result is the same, with fewer rays)
                 bearing = (np.arctan2(vy, vx) - heading) % two_pi  # in [0, 2 pi), as the ring
                 wanted = False
-                for i in range(n_t):
+                for c in range(sec_n_cones[q]):  # the cones covering its sector: no other can contain it
+                    i = sec_cones[q, c]
                     off = bearing - ring[i]
                     if off > np.pi:
                         off -= two_pi
@@ -300,7 +320,8 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
                 rays += 1
                 if t != np.inf:
                     continue
-                for i in range(n_t):
+                for c in range(sec_n_cones[q]):
+                    i = sec_cones[q, c]
                     off = bearing - ring[i]
                     if off > np.pi:
                         off -= two_pi
