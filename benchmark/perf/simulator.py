@@ -1,7 +1,9 @@
 """``gslbench perf simulator``: speed of the sonar simulator, measured side by side in one run.
 
 Prints, for every built-in room, exact rays per second (every cone sub-ray and every corner
-line-of-sight ray) and beams per second of the compiled kernel on one core; the same rays
+line-of-sight ray) of the compiled kernel and of the kernel it replaced
+(:mod:`gslbench.benchmark.perf.sector_kernel`), on the same firings, best of 3 CPU times, and
+beams per second of the current one; the same rays
 cast by a plain batched numpy ray x segment caster on the largest room (the ratio is the
 point); the numba compile cost (in a subprocess with an empty cache) and the cached load;
 and the time to generate the paper's 340 data sets, warm; then the same kernel on the real
@@ -20,6 +22,7 @@ import time
 import numpy as np
 from tabulate import tabulate
 
+from gslbench.benchmark.perf.sector_kernel import sector_ring_ranges
 from gslbench.datasets.simulator.corruption import stream_keys
 from gslbench.datasets.simulator.generate import RoomModel, generate, simulate_run
 from gslbench.datasets.simulator.geometry import signed_area
@@ -93,8 +96,10 @@ def _room_rows(spec: DatasetSpec, runs: int = 20):
         args = (poses, ring, cone, g.segs, g.normals, g.seg_vertex, g.verts, np.radians(so.incidence_cutoff_deg), so.min_range, so.max_range, N_SECTORS)
         _, rays = ring_ranges(*args)
         sec = _best_cpu_seconds(lambda: ring_ranges(*args))
+        sector_ring_ranges(*args)  # compiled or loaded before it is timed
+        old_sec = _best_cpu_seconds(lambda: sector_ring_ranges(*args))
         area = signed_area(room.boundary)
-        rows.append([room.name, f"{area:.0f}", len(g.segs), len(poses), f"{rays / len(poses):.0f}", f"{rays / sec / 1e6:.1f}", f"{len(poses) * so.transducers / sec / 1e6:.2f}"])
+        rows.append([room.name, f"{area:.0f}", len(g.segs), len(poses), f"{rays / len(poses):.0f}", f"{rays / sec / 1e6:.1f}", f"{rays / old_sec / 1e6:.1f}", f"{len(poses) * so.transducers / sec / 1e6:.2f}"])
         if largest is None or area > largest[0]:
             largest = (area, room.name, poses, g, rays / sec)
     return rows, largest, ring, cone
@@ -110,7 +115,7 @@ def main() -> None:
           f"with an empty numba cache (compile); {warm_cpu:.2f} s CPU ({warm_wall:.2f} s wall) with the on-disk cache")
 
     rows, (_, name, poses, g, kernel_rate), ring, cone = _room_rows(spec)
-    print(tabulate(rows, headers=["room", "m²", "edges", "firings", "rays/firing", "M rays/s", "M beams/s"], disable_numparse=True))
+    print(tabulate(rows, headers=["room", "m²", "edges", "firings", "rays/firing", "M rays/s", "previous kernel", "M beams/s"], disable_numparse=True))
 
     # the same sub-rays (no corners, no cutoff: strictly less work) through plain numpy
     origins = np.repeat(poses[:, :2], len(ring) * len(cone), axis=0)
