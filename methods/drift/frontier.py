@@ -31,7 +31,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from gslbench.methods.constraints import Options, Real
-from gslbench.methods.drift.classifier import DriftMatchClassifier, _legs, _Maps
+from gslbench.methods.drift.classifier import DEFAULT_SHORTLIST, DriftMatchClassifier, _legs, _Maps
 from gslbench.methods.drift.legs import Legs
 
 #: smallest standard deviation of a room's leave-one-run-out scores (nats per point)
@@ -51,7 +51,7 @@ class FrontierMatchClassifier(DriftMatchClassifier):
     ----------
     cell_m, bandwidth_m, coarse_cell_m, coarse_bandwidth_m, outlier_weight, rotation_range_deg,
     rotation_step_deg, candidates, leg_correction, max_turn_error_deg, turn_step_deg,
-    turn_prior_deg, window_legs, max_points, map_passes, map_margin_m
+    turn_prior_deg, window_legs, max_points, map_passes, map_margin_m, shortlist
         As :class:`~gslbench.methods.drift.classifier.DriftMatchClassifier`; the defaults that
         differ were chosen on tuning seeds 90-91 (``reports/tuning/frontier``, 60 test sets per
         seed): ``rotation_range_deg = 180`` with ``rotation_step_deg = 15`` (100 % of the sets
@@ -98,6 +98,7 @@ class FrontierMatchClassifier(DriftMatchClassifier):
         max_points: int = 600,
         map_passes: int = 2,
         map_margin_m: float = 1.0,
+        shortlist: int = DEFAULT_SHORTLIST,
         interior_weight: float = 1.0,
         calibration: str = "none",
     ) -> None:
@@ -106,7 +107,7 @@ class FrontierMatchClassifier(DriftMatchClassifier):
             outlier_weight=outlier_weight, rotation_range_deg=rotation_range_deg, rotation_step_deg=rotation_step_deg,
             candidates=candidates, leg_correction=leg_correction, max_turn_error_deg=max_turn_error_deg,
             turn_step_deg=turn_step_deg, turn_prior_deg=turn_prior_deg, window_legs=window_legs,
-            max_points=max_points, map_passes=map_passes, map_margin_m=map_margin_m,
+            max_points=max_points, map_passes=map_passes, map_margin_m=map_margin_m, shortlist=shortlist,
         )
         self.interior_weight = interior_weight
         self.calibration = calibration
