@@ -216,6 +216,18 @@ class DataSource(ABC):
         """Generate this dataset into ``cache_dir`` (called in a worker process). Default: nothing."""
         return None
 
+    def generated(self) -> list["DataSource"]:
+        """The sources whose :meth:`generate_into` fills the cache for this one, each generated once
+        however many sources share it (a pooled source: its parts). Default ``[self]``."""
+        return [self]
+
+    def cache_files(self) -> tuple[str, ...]:
+        """The names of the files :meth:`generate_into` writes into the cache folder and :meth:`split`
+        reads. The harness sends them to Dask workers that cannot read the cache folder
+        (docs/architecture.md, "Datasets on a Dask cluster"); default ``()``: such a worker
+        computes the data itself."""
+        return ()
+
     def at_condition(self, changes: Mapping[str, float]) -> "DataSource":
         """Test sets only, with the given robustness axes set to new values.
 

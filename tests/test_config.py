@@ -79,7 +79,7 @@ BAD = {
     "unknown dataset key": (GOOD.replace("train_per_room", "train_per_rom"),
                             "[dataset].train_per_rom: not a key of source = \"rooms\"; allowed keys:"),
     "unknown source": (GOOD.replace("[dataset]", '[dataset]\nsource = "faces"'),
-                       "[dataset].source: unknown data source 'faces'; registered sources: buildings, digits, rooms"),
+                       "[dataset].source: unknown data source 'faces'; registered sources: buildings, digits, pooled, rooms"),
     "kind is renamed": (GOOD.replace("[dataset]", '[dataset]\nkind = "digits"'),
                         '[dataset].kind: renamed; write source = "digits" instead'),
     "bad seed": (GOOD.replace("seeds = [3, 1]", "seed = -1"), "[dataset].seed = -1: must be an integer >= 0"),

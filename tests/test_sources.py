@@ -100,7 +100,7 @@ def test_a_third_party_source_key_and_a_robustness_axis_it_lacks_are_refused(tmp
     config.write_text('[dataset]\nsource = "bars"\ntrain_per_room = 3\n[[method]]\nname = "mlp"\n')
     assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
-    assert '[dataset].train_per_room: not a key of source = "bars"; it applies to source = "buildings" or "rooms"' in err
+    assert '[dataset].train_per_room: not a key of source = "bars"; it applies to source = "buildings" or "pooled" or "rooms"' in err
     config.write_text('[dataset]\nsource = "bars"\n[[method]]\nname = "mlp"\n[robustness]\nsonar = [0.1]\n')
     assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 2
     assert 'source = "bars" has no test corruption to vary' in capsys.readouterr().err

@@ -24,13 +24,16 @@ from gslbench.datasets.safe_io import check_inside, safe_mkdir
 from gslbench.datasets.simulator.spec import DatasetSpec
 
 from gslbench.benchmark.harness.backends import backend_name, dask_client, execute
+from gslbench.benchmark.harness.cluster_data import (
+    Transport, choose_transport, files_needed, generate_to_files, run_cell_with_files, write_files,
+)
 from gslbench.benchmark.harness.config import BenchmarkConfig, Execution, load_config
 from gslbench.benchmark.harness.logs import RunLogs
 from gslbench.benchmark.harness.matrix import Cell, expand, skip_reason
 from gslbench.benchmark.harness.progress import Progress
 from gslbench.benchmark.harness.provenance import git_commit, machine, package_versions
 from gslbench.benchmark.harness.runner import (
-    TRACEBACK_KEY, Condition, conditions, generate_datasets, needed_sources, run_cell, skipped_row,
+    TRACEBACK_KEY, Condition, conditions, ensure_dataset, generate_datasets, needed_sources, run_cell, skipped_row,
 )
 from gslbench.benchmark.harness.lock import out_lock
 from gslbench.benchmark.harness.preflight import check_datasets
@@ -64,19 +67,51 @@ def _check_same_config(store: ResultStore, config: BenchmarkConfig, out: Path, f
     _say(f"--force: {out} holds results of another config; its rows stay beside this run's")
 
 
-def _generate(config: BenchmarkConfig, cells: list[Cell], cache: Path, execution: Execution, quiet: bool) -> None:
-    """Generate every dataset the cells need and the cache lacks, on this machine (the cache is
-    here; Dask workers that cannot see it regenerate what they need)."""
+def _generate(config: BenchmarkConfig, cells: list[Cell], cache: Path, execution: Execution, quiet: bool,
+              transport: Transport | None) -> None:
+    """Generate every dataset the cells need and the cache lacks, each once (a pooled source's
+    parts are shared by its subsets): on local workers, or on the Dask cluster (``transport``),
+    into ``OUT/cache`` either way."""
     safe_mkdir(cache, cache.parent)  # a link at OUT/cache is refused
-    sources = [s for s in needed_sources(cells, config.robustness) if s.needs_generating(cache)]
+    units: dict[str, object] = {}
+    for source in needed_sources(cells, config.robustness):
+        for unit in source.generated():
+            units.setdefault(unit.data_key(), unit)
+    sources = [u for u in units.values() if u.needs_generating(cache)]
     if not sources:
         return
     progress = Progress(total=len(sources), desc="datasets", quiet=quiet, failures=False)
     try:
-        for _ in generate_datasets(sources, cache, execution.jobs):
+        if transport is None:
+            done = generate_datasets(sources, cache, execution.jobs)
+        elif transport.shared:
+            done = execute(ensure_dataset, [(u, str(cache)) for u in sources], backend="dask", jobs=execution.jobs)
+        else:
+            done = (write_files(files, cache, cache.parent)
+                    for files in execute(generate_to_files, [(u,) for u in sources], backend="dask", jobs=execution.jobs))
+        for _ in done:
             progress.update("generated")
     finally:
         progress.close()
+
+
+def _cell_tasks(plan: "_Plan", cache: Path, transport: Transport | None) -> tuple[object, list[tuple]]:
+    """The function and arguments of every planned cell: the cache folder, or (through the
+    cluster) the cell's dataset files, each scattered into the cluster once."""
+    if transport is None or transport.shared:
+        return run_cell, [(c, plan.conditions[c.source.data_key()], str(cache)) for c in plan.to_run]
+    from distributed import get_client
+
+    client = get_client()
+    scattered: dict[str, object] = {}
+    tasks = []
+    for c in plan.to_run:
+        conds = plan.conditions[c.source.data_key()]
+        for name in files_needed(conds):
+            if name not in scattered:
+                scattered[name] = client.scatter((cache / name).read_bytes(), hash=False)
+        tasks.append((c, conds, {name: scattered[name] for name in files_needed(conds)}))
+    return run_cell_with_files, tasks
 
 
 def _label(cell: Cell, rows: list[dict]) -> str:
@@ -154,7 +189,8 @@ def _plan(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: s
 
 
 def _run_cells(store: ResultStore, plan: _Plan, n_cells: int, cache: Path, execution: Execution,
-               run_id: str, quiet: bool, logs: RunLogs, fail_fast: bool = False) -> int:
+               run_id: str, quiet: bool, logs: RunLogs, fail_fast: bool = False,
+               transport: Transport | None = None) -> int:
     """Run the planned cells, committing each as it finishes; return the number that failed.
 
     Each finished cell is a line of ``run.log``; a failed one's traceback goes to ``errors.log``.
@@ -164,11 +200,11 @@ def _run_cells(store: ResultStore, plan: _Plan, n_cells: int, cache: Path, execu
         return 0
     progress = Progress(total=n_cells, initial=n_cells - len(plan.to_run), quiet=quiet)
     by_key = {c.key: c for c in plan.to_run}
-    tasks = [(c, plan.conditions[c.source.data_key()], str(cache)) for c in plan.to_run]
+    fn, tasks = _cell_tasks(plan, cache, transport)
     failures = 0
     jobs = min(execution.jobs, len(tasks))  # no idle workers
     try:
-        for key, rows in execute(run_cell, tasks, backend=execution.backend, jobs=jobs):
+        for key, rows in execute(fn, tasks, backend=execution.backend, jobs=jobs):
             store.write_cell(key, rows, plan.wanted[key], run_id)
             failed = rows[0]["status"] == "failed"
             failures += failed
@@ -232,7 +268,8 @@ def run_command(
     execution = effective_execution(cfg, jobs, scheduler)
     cells = select_method(expand(cfg), cfg, method)
     # before anything is written: bad room files, work that cannot fit
-    specs = [spec for s in needed_sources(cells, cfg.robustness) if isinstance(spec := getattr(s, "spec", None), DatasetSpec)]
+    specs = [spec for s in needed_sources(cells, cfg.robustness) for unit in s.generated()
+             if isinstance(spec := getattr(unit, "spec", None), DatasetSpec)]
     check_datasets(specs, execution.jobs, str(cfg.path))  # the simulated sources' specs
     out = Path(out).resolve()
     backend = backend_name(execution.backend, execution.jobs)
@@ -253,8 +290,9 @@ def _run(cfg: BenchmarkConfig, cells: list[Cell], execution: Execution, backend:
          quiet: bool, report: bool, wait: float, started: float, method: str | None = None,
          fail_fast: bool = False) -> int:
     with ExitStack() as stack:
+        client = None
         if backend == "dask":  # before anything is written: an unreachable scheduler is bad input
-            stack.enter_context(dask_client(execution.scheduler))
+            client = stack.enter_context(dask_client(execution.scheduler))
         out.mkdir(parents=True, exist_ok=True)
         stack.enter_context(out_lock(out, wait))  # one run per OUT
         safe_mkdir(out / "cache", out)  # links at OUT/cache or OUT/figures are refused now, not after the run
@@ -276,9 +314,12 @@ def _run(cfg: BenchmarkConfig, cells: list[Cell], execution: Execution, backend:
                   f"{len(plan.to_run)} to run ({where})")
         logs.line(counts)
         _say(counts + (f"; skip reasons in {logs.run_log}" if plan.n_skipped else ""))
+        transport = None if client is None else choose_transport(client, out / "cache", execution.datasets)
+        logs.line(transport.description if transport else f"datasets: {out / 'cache'}, on this machine")
         try:
-            _generate(cfg, plan.to_run, out / "cache", execution, quiet)
-            failures = _run_cells(store, plan, len(cells), out / "cache", execution, run_id, quiet, logs, fail_fast)
+            _generate(cfg, plan.to_run, out / "cache", execution, quiet, transport)
+            failures = _run_cells(store, plan, len(cells), out / "cache", execution, run_id, quiet, logs, fail_fast,
+                                  transport)
         except FailFast as stop:
             _fail_fast_stop(stop, logs)
             return 1

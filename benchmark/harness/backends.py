@@ -1,7 +1,9 @@
 """Where cells run: in this process, on local loky workers, or on an existing Dask cluster.
 
-All three go through joblib (``parallel_config``), so the runner is the same whichever runs it.
-Results stream back as tasks finish (``return_as="generator_unordered"``); the parent writes them.
+Local workers go through joblib (``parallel_config``); the Dask cluster through its client's
+``submit`` (task arguments may hold Dask futures, e.g. scattered dataset files:
+:mod:`gslbench.benchmark.harness.cluster_data`). Results stream back as tasks finish; the
+parent writes them.
 """
 
 from __future__ import annotations
@@ -74,16 +76,31 @@ def execute(fn: Callable[..., Any], tasks: Sequence[tuple], *, backend: str, job
         for task in tasks:
             yield fn(*task)
         return
-    n_jobs = -1 if name == "dask" else jobs
+    if name == "dask":
+        yield from _on_dask(fn, tasks)
+        return
     try:
-        local = {"initializer": quiet_worker} if name == "loky" else {}  # workers leave Ctrl-C to the parent
-        with parallel_config(backend=name, n_jobs=n_jobs, **local):
+        with parallel_config(backend=name, n_jobs=jobs, initializer=quiet_worker):  # workers leave Ctrl-C to the parent
             yield from Parallel(return_as="generator_unordered", batch_size=1)(delayed(fn)(*task) for task in tasks)
     except BaseException:  # stopped (Ctrl-C, SIGTERM) or failed: no worker may outlive the run
-        if name == "loky":
-            get_reusable_executor(reuse=True).shutdown(wait=False, kill_workers=True)
+        get_reusable_executor(reuse=True).shutdown(wait=False, kill_workers=True)
         raise
-    if name == "loky":
-        # all tasks are done: free the idle workers' memory (their memoized datasets) now
-        # rather than after loky's idle timeout, while the report is written
-        get_reusable_executor(reuse=True).shutdown(wait=True)
+    # all tasks are done: free the idle workers' memory (their memoized datasets) now
+    # rather than after loky's idle timeout, while the report is written
+    get_reusable_executor(reuse=True).shutdown(wait=True)
+
+
+def _on_dask(fn: Callable[..., Any], tasks: Sequence[tuple]) -> Iterator[Any]:
+    """The tasks on the default Dask client's cluster, results as they finish; cancelled if stopped."""
+    from distributed import as_completed, get_client
+
+    client = get_client()
+    futures = [client.submit(fn, *task, pure=False) for task in tasks]
+    try:
+        for future in as_completed(futures):
+            result = future.result()
+            future.release()  # the worker may forget it
+            yield result
+    except BaseException:  # stopped or failed: the cluster drops the remaining tasks
+        client.cancel(futures)
+        raise

@@ -24,10 +24,12 @@ TOP_LEVEL_KEYS = ("title", "description", "dataset", "method", "robustness", "ex
 METHOD_KEYS = ("name", "params", "label")
 #: ``[dataset]`` keys the harness handles for every source
 COMMON_DATASET_KEYS = ("source", "seed", "seeds")
-EXECUTION_KEYS = ("jobs", "backend", "scheduler")
+EXECUTION_KEYS = ("jobs", "backend", "scheduler", "datasets")
+#: ``[execution] datasets``: how datasets reach Dask workers (gslbench.benchmark.harness.cluster_data)
+DATASET_MODES = ("auto", "shared", "cluster")
 BACKENDS = ("loky", "dask")
 #: ``[report]`` keys: optional report modules, all off by default
-REPORT_KEYS = ("paper", "ocr_comparison")
+REPORT_KEYS = ("paper", "ocr_comparison", "scale")
 
 
 @dataclass(frozen=True)
@@ -98,10 +100,13 @@ class ReportOptions:
         measured, why our figures differ, figure 12.
     ocr_comparison : bool
         The §5.2 question: the RFNN beside the OCR-like network on the same data, by feature count.
+    scale : bool
+        Accuracy and cost vs the number of classes (issue 15, :mod:`gslbench.benchmark.report.scale`).
     """
 
     paper: bool = False
     ocr_comparison: bool = False
+    scale: bool = False
 
 
 @dataclass(frozen=True)
@@ -115,11 +120,16 @@ class Execution:
     backend : {"loky", "dask"}
     scheduler : str or None
         Address of an existing Dask scheduler, e.g. ``"tcp://10.0.0.5:8786"`` (dask only).
+    datasets : {"auto", "shared", "cluster"}
+        Dask only: how datasets reach the workers. ``"auto"``: through ``OUT/cache`` when every
+        worker reads it, else through the cluster; ``"shared"``: through ``OUT/cache`` (refused if a
+        worker cannot read it); ``"cluster"``: always through the cluster.
     """
 
     jobs: int = 1
     backend: str = "loky"
     scheduler: str | None = None
+    datasets: str = "auto"
 
 
 @dataclass(frozen=True)
@@ -171,7 +181,8 @@ class BenchmarkConfig:
                 for m in self.methods
             ],
             "robustness": None if self.robustness is None else self.robustness.to_dict(),
-            "execution": {"jobs": self.execution.jobs, "backend": self.execution.backend, "scheduler": self.execution.scheduler},
+            "execution": {"jobs": self.execution.jobs, "backend": self.execution.backend, "scheduler": self.execution.scheduler,
+                          "datasets": self.execution.datasets},
             "report": dataclasses.asdict(self.report),
         }
 
@@ -418,4 +429,8 @@ def _execution(table: Any, where: str) -> Execution:
         raise InputError(f'{where}: backend = "dask" needs scheduler = "tcp://host:port" (or --scheduler ADDR)')
     if backend == "loky" and scheduler:
         raise InputError(f'{where}: scheduler is only used with backend = "dask"; add it or remove scheduler')
-    return Execution(jobs=jobs, backend=backend, scheduler=scheduler)
+    datasets = table.get("datasets", "auto")
+    if datasets not in DATASET_MODES:
+        raise InputError(f"{where}.datasets = {datasets!r}: must be one of {', '.join(DATASET_MODES)} (how datasets "
+                         "reach Dask workers: a shared OUT/cache, or through the cluster)")
+    return Execution(jobs=jobs, backend=backend, scheduler=scheduler, datasets=datasets)

@@ -32,6 +32,7 @@ from gslbench.datasets.axes import CORRUPTION_AXES, NONE_CONDITION, condition_na
 from gslbench.datasets.source import UNKNOWN, DataSource, Split
 from gslbench.methods.base import Method, load_method
 
+from gslbench.benchmark.harness.cell_costs import peak_memory_mb, pickled_size, process_name, reset_peak_memory
 from gslbench.benchmark.harness.config import TRAINING_CONDITION, Robustness
 from gslbench.benchmark.harness.matrix import Cell, canonical_json
 from gslbench.benchmark.harness.operating_point import training_threshold
@@ -149,7 +150,7 @@ def _failed_row(cell: Cell, phase: str, exc: BaseException) -> dict[str, Any]:
     where = f" (at {Path(frame.filename).name}:{frame.lineno})" if frame else ""
     message = " ".join(str(exc).split())  # one line
     row = _base_row(cell, Condition("test", cell.source))
-    row.update(status="failed", error=f"{phase}: {type(exc).__name__}: {message}{where}")
+    row.update(status="failed", error=f"{phase}: {type(exc).__name__}: {message}{where}", worker=process_name())
     row[TRACEBACK_KEY] = "".join(traceback.format_exception(exc))
     return row
 
@@ -263,6 +264,7 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
     """
     phase = _Phase()
     quiet_worker()
+    reset_peak_memory()  # this cell's peak memory, from here (cell_costs)
     try:
         cls = load_method(cell.method)
         phase.name = "load dataset"
@@ -281,6 +283,8 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
         del X
         phase.name = "synapses"
         synapses = estimator.synapses()
+        phase.name = "model size"
+        model_bytes = pickled_size(estimator)
         threshold = None
         if cell.source.withheld:  # the rejection threshold, from the training sets only
             phase.name = "operating point (cross-validation over the training sets)"
@@ -301,8 +305,12 @@ def run_cell(cell: Cell, conds: Sequence[Condition], cache_dir: str | None) -> t
                 connections=None if synapses is None else int(synapses.connections),
                 free_parameters=None if synapses is None else int(synapses.free_parameters),
                 pruned_connections=None if synapses is None else getattr(synapses, "pruned_connections", None),
+                model_bytes=model_bytes,
             )
             rows.append(row)
+        peak = peak_memory_mb()
+        for row in rows:
+            row.update(peak_rss_mb=peak, worker=process_name())
         return cell.key, rows
     except Exception as exc:  # noqa: BLE001 -- a failing cell is recorded, and the run goes on
         return cell.key, [_failed_row(cell, phase.name, exc)]

@@ -43,6 +43,10 @@ _RESULT_COLUMNS: dict[str, str] = {
     "pruned_connections": "INTEGER",      # connections removed by pruning after training; NULL: the method does not prune
     "score_threshold": "REAL",            # withheld classes only: the top-score threshold chosen on training data
                                           # (4-fold over the training sets, accepting 95 % of them); NULL otherwise
+    "model_bytes": "INTEGER",             # size of the fitted estimator, pickled (protocol 5); NULL: it does not pickle
+    "peak_rss_mb": "REAL",                # peak resident memory (MiB) of the process that ran the cell, during the cell
+                                          # (Linux: its high-water mark reset at the cell's start; elsewhere the process's)
+    "worker": "TEXT",                     # host:pid of the process that ran the cell
 }
 
 

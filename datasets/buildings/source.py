@@ -184,6 +184,10 @@ class BuildingsSource(DataSource):
 
         load_or_generate_buildings(self.spec, Path(cache_dir))
 
+    def cache_files(self) -> tuple[str, ...]:
+        """The dataset's npz (``<data key>.npz``)."""
+        return (f"{self.data_key()}.npz",)
+
     def at_condition(self, changes: Mapping[str, float]) -> "BuildingsSource":
         """Test sets only, with the axes changed; ``self`` when nothing changes."""
         sim = self.spec.simulation

@@ -127,6 +127,10 @@ class RoomsSource(DataSource):
 
         load_or_generate(self.spec, cache_dir=Path(cache_dir))
 
+    def cache_files(self) -> tuple[str, ...]:
+        """The spec's npz (``<spec key>.npz``)."""
+        return (f"{self.spec.key()}.npz",)
+
     def at_condition(self, changes: Mapping[str, float]) -> "RoomsSource":
         """Test sets only, same seed and rooms, with the axes changed (corruption or spec fields).
 
