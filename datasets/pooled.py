@@ -154,7 +154,7 @@ class PooledSource(DataSource):
             repeated = sorted({c for c in classes if classes.count(c) > 1})
             raise ValueError(f"[dataset] part: class {repeated[0]!r} is given by two parts; give the parts "
                              "distinct label = \"...\" prefixes")
-        chosen = self.chosen_classes(len(classes))
+        chosen = draw_subset(self.seed, self.n_rooms, len(classes))
         pool_labels = np.full(len(classes), -1, dtype=np.int64)
         pool_labels[chosen] = np.arange(len(chosen))
         labels, runs, offset = [], [], 0
@@ -165,18 +165,6 @@ class PooledSource(DataSource):
             runs.extend(s.runs[i] for i in keep_sets)
             offset += len(s.classes)
         return Split(labels=np.concatenate(labels), classes=tuple(classes[i] for i in chosen), runs=runs)
-
-    def chosen_classes(self, pool_size: int) -> np.ndarray:
-        """Indices (ascending, pool order) of the subset's classes in a pool of ``pool_size``.
-
-        The first N of one permutation drawn from the seed, so a smaller N is inside a larger one.
-        """
-        n = pool_size if self.n_rooms == ALL else int(self.n_rooms)
-        if n > pool_size:
-            raise ValueError(f"[dataset] n_rooms = {n}: the pool has {pool_size} rooms; choose at most "
-                             f'{pool_size} or "all"')
-        order = np.random.default_rng(np.random.SeedSequence([self.seed, SUBSET_STREAM])).permutation(pool_size)
-        return np.sort(order[:n])
 
     def needs_generating(self, cache_dir: Path) -> bool:
         """Whether a part's dataset is missing from ``cache_dir``."""
@@ -212,6 +200,25 @@ class PooledSource(DataSource):
 
 
 # ---------------------------------------------------------------------- helpers
+def draw_subset(seed: int, n_rooms: int | str, pool_size: int) -> np.ndarray:
+    """Indices (ascending: pool order) of the ``n_rooms`` classes of a pool of ``pool_size`` at ``seed``.
+
+    The first N of one permutation drawn from the seed (its own stream), so a smaller N lies
+    inside a larger one.
+
+    Raises
+    ------
+    ValueError
+        If ``n_rooms`` exceeds the pool.
+    """
+    n = pool_size if n_rooms == ALL else int(n_rooms)
+    if n > pool_size:
+        raise ValueError(f"[dataset] n_rooms = {n}: the pool has {pool_size} rooms; choose at most {pool_size} "
+                         'or "all"')
+    order = np.random.default_rng(np.random.SeedSequence([seed, SUBSET_STREAM])).permutation(pool_size)
+    return np.sort(order[:n])
+
+
 def _part(raw: Mapping[str, Any], shared: Mapping[str, Any], config_dir: Path, where: str) -> tuple[DataSource, str]:
     """One part: its source validated on its table plus the shared keys, and its label."""
     table = dict(raw)

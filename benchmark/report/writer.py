@@ -4,7 +4,8 @@ The report reads ``DIR/results.sqlite`` and writes ``DIR/report.md`` (or ``--out
 figures into ``DIR/figures/``. It is a list of section functions, :data:`SECTIONS`, each
 ``(ctx) -> markdown | None``: a section returns ``None`` (and is left out) when the data for it are
 absent, so that new studies add a function to the list. The seed paper's own sections
-(:mod:`gslbench.benchmark.report.paper`) join them only when the run's ``[report]`` table asks.
+(:mod:`gslbench.benchmark.report.paper`) and the scale section (:mod:`gslbench.benchmark.report.scale`) join
+them only when the run's ``[report]`` table asks.
 The output depends on the database only: the same database gives the same markdown and the
 same PNG bytes.
 """
@@ -17,6 +18,7 @@ from pathlib import Path
 
 from gslbench.benchmark.report import buildings as buildings
 from gslbench.benchmark.report import paper as paper
+from gslbench.benchmark.report import scale as scale
 from gslbench.benchmark.report import sections as sections
 from gslbench.benchmark.report import studies as studies
 from gslbench.benchmark.report.context import ReportContext, Section
@@ -50,6 +52,8 @@ SECTIONS: list[Section] = [
 def report_sections(options: dict) -> tuple[list[Section], list[Section]]:
     """The sections of a run whose ``[report]`` table is ``options``, and its extra headline lines."""
     headline, early, late = paper.sections_for(options)
+    if options.get("scale"):  # issue 15: accuracy and cost vs the number of classes
+        early = [*early, scale.scale]
     after_summary = SECTIONS.index(sections.summary) + 1
     before_cost = SECTIONS.index(sections.cost)
     return (SECTIONS[:after_summary] + early + SECTIONS[after_summary:before_cost] + late + SECTIONS[before_cost:],
