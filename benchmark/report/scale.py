@@ -119,7 +119,7 @@ def scale_figure(path: Path, groups: list[tuple[str, pd.DataFrame]], colors: dic
         color = colors.get(g["method"].iloc[0])
         acc = g.groupby("n")["accuracy"].mean() * 100
         axes[0].plot(acc.index, acc.values, marker="o", color=color, label=variant)
-        for ax, (column, label, unit) in zip(axes[1:], COSTS):
+        for ax, (column, _label, _unit) in zip(axes[1:], COSTS):
             means = g.groupby("n")[column].mean()
             means = means[means > 0]
             if len(means):
@@ -128,7 +128,7 @@ def scale_figure(path: Path, groups: list[tuple[str, pd.DataFrame]], colors: dic
     axes[0].axhline(THRESHOLD * 100, color="grey", linestyle=":", linewidth=1)
     axes[0].set(xscale="log", xlabel="N (rooms)", ylabel="accuracy %", title="accuracy on the test sets")
     axes[0].legend(fontsize=7)
-    for ax, (column, label, unit) in zip(axes[1:], COSTS):
+    for ax, (_column, label, unit) in zip(axes[1:], COSTS):
         ax.set(xscale="log", yscale="log", xlabel="N (rooms)", ylabel=unit, title=label)
         ax.legend(fontsize=6)
     axes[-1].set_visible(False)
