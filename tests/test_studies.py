@@ -46,7 +46,7 @@ BAD = {
     "unknown rooms not a list": ('[dataset]\nunknown_rooms = "storage"\n', "must be a list of room names"),
     "bad source": ('[dataset]\nsource = "faces"\n', "[dataset].source: unknown data source 'faces'; registered sources:"),
     "room key with digits": ('[dataset]\nsource = "digits"\ntrain_per_room = 3\n',
-                             '[dataset].train_per_room: not a key of source = "digits"; it applies to source = "buildings" or "rooms"'),
+                             '[dataset].train_per_room: not a key of source = "digits"; it applies to source = "buildings" or "pooled" or "rooms"'),
     "digits key with rooms": ("[dataset]\ndigits_binary = false\n",
                               '[dataset].digits_binary: not a key of source = "rooms"; it applies to source = "digits"'),
     "digits fraction": ('[dataset]\nsource = "digits"\ndigits_test_fraction = 0.99\n', "must be a number in [0.1, 0.9]"),
