@@ -37,10 +37,22 @@ rotation_deg = [36]
 
 
 def results(out):
+    """Every row without timings, machine facts and model sizes (see :func:`model_sizes`)."""
     con = sqlite3.connect(out / "results.sqlite")
     cur = con.execute("SELECT * FROM results ORDER BY cell_key, condition")
     names = [d[0] for d in cur.description]
-    return [{n: v for n, v in zip(names, row) if n not in TIMINGS} for row in cur]
+    return [{n: v for n, v in zip(names, row) if n not in TIMINGS | {"model_bytes"}} for row in cur]
+
+
+def model_sizes(out):
+    """Cell key -> model bytes (a torch model's pickle differs by a few bytes from one process to
+    another: 86,709 vs 86,744 bytes seen, so sizes are compared to 0.1 %)."""
+    con = sqlite3.connect(out / "results.sqlite")
+    return dict(con.execute("SELECT cell_key, model_bytes FROM results WHERE status = 'ok'"))
+
+
+def same_sizes(a, b):
+    return a.keys() == b.keys() and all(a[k] > 0 and abs(a[k] - b[k]) <= 1e-3 * a[k] for k in a)
 
 
 @pytest.mark.slow
@@ -55,7 +67,7 @@ def test_dask_cluster_gives_the_same_results_as_the_local_backend(tmp_path):
                      "--quiet", "--no-report"]) == 0
     a, b = results(local), results(remote)
     assert len(a) == 2 * 5 * 3 and all(r["status"] == "ok" for r in a)
-    assert a == b
+    assert a == b and same_sizes(model_sizes(local), model_sizes(remote))
     backends = sqlite3.connect(remote / "results.sqlite").execute("SELECT backend FROM runs").fetchall()
     assert backends == [("dask",)]
 
@@ -129,7 +141,7 @@ def test_a_pooled_run_on_a_cluster_gives_the_local_results_whichever_way_dataset
     assert len(expected) == 2 * 2 and all(r["status"] == "ok" for r in expected)
     assert {len(__import__("json").loads(r["rooms"])) for r in expected} == {3, 12}
     for out in outs.values():
-        assert results(out) == expected
+        assert results(out) == expected and same_sizes(model_sizes(out), model_sizes(local))
     assert "datasets: through the cluster ([execution] datasets = \"cluster\")" in _log(outs["cluster"])
     assert "datasets: shared path" in _log(outs["auto"]) and "read by all 2 workers" in _log(outs["auto"])
     assert "datasets: " in _log(local) and "on this machine" in _log(local)

@@ -15,7 +15,10 @@ import pytest
 
 from gslbench.benchmark.cli.main import main
 
-TIMINGS = ("prepare_train_ms_per_set", "prepare_ms_per_set", "train_s", "predict_s")
+#: timings and the machine facts of a cell (its process: peak memory, host:pid) differ from run to run
+#: (and a torch model's pickle differs by a few bytes between processes: model_bytes)
+TIMINGS = ("prepare_train_ms_per_set", "prepare_ms_per_set", "train_s", "predict_s", "peak_rss_mb", "worker",
+           "model_bytes")
 
 CONFIG = """
 [dataset]

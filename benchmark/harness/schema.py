@@ -46,6 +46,7 @@ _RESULT_COLUMNS: dict[str, str] = {
     "shortlist_recall": "REAL",           # recall@k of a method's shortlist (``shortlists(X)``): the share of this row's
                                           # test sets of trained classes whose true class is on it; NULL: no shortlist
     "model_bytes": "INTEGER",             # size of the fitted estimator, pickled (protocol 5); NULL: it does not pickle
+                                          # (a torch model's pickle may differ by a few bytes between processes)
     "peak_rss_mb": "REAL",                # peak resident memory (MiB) of the process that ran the cell, during the cell
                                           # (Linux: its high-water mark reset at the cell's start; elsewhere the process's)
     "worker": "TEXT",                     # host:pid of the process that ran the cell
