@@ -17,7 +17,6 @@ it covers the sampling of test sets, not of training sets).
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +24,9 @@ import pandas as pd
 
 from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report.context import ReportContext
+from gslbench.benchmark.report.regimes import with_floor_plan
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.safe_io import atomic_write
 
 MAPS_SOURCE = (
     "The floor maps are the test maps of Bormann, Jordan, Li, Hampp and Hägele, \"Room Segmentation: Survey, "
@@ -41,17 +42,6 @@ MAPS_SOURCE = (
 FURNISHED = "robustness:furniture_drawn=1"
 
 
-def wilson(correct: float, n: int) -> tuple[float, float]:
-    """Wilson score 95 % interval of a proportion: (low, high)."""
-    if n == 0:
-        return math.nan, math.nan
-    z = 1.959963984540054
-    p = correct / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return centre - half, centre + half
-
-
 def accuracy_cell(g: pd.DataFrame) -> str:
     """``mean ± CI`` in percent over seeds, or ``acc [low, high]`` (Wilson) for one seed."""
     if g.empty:
@@ -61,7 +51,7 @@ def accuracy_cell(g: pd.DataFrame) -> str:
         return f"{m:.1f} ± {h:.1f}"
     row = g.iloc[0]
     n = int(row["n_test"])
-    lo, hi = wilson(float(row["accuracy"]) * n, n)
+    lo, hi = rd.wilson(float(row["accuracy"]) * n, n)
     return f"{row['accuracy'] * 100:.1f} [{lo * 100:.0f}–{hi * 100:.0f}]"
 
 
@@ -107,26 +97,38 @@ def buildings(ctx: ReportContext) -> str | None:
              facts]
     variants = ctx.best if not ctx.best.empty else None
     order = list(variants["variant"]) if variants is not None else sorted(set(t["variant"]))
-    header = "| building | method | " + " | ".join(f"doors {d}, furniture {f}" for d, f in conditions) + " |"
-    lines = [header, "|---|---|" + "---|" * len(conditions)]
-    for name in names:
-        for variant in order:
-            g = t[(t["building"] == name) & (t["variant"] == variant)]
-            if g.empty:
-                continue
-            cells = [accuracy_cell(g[(g["doors"] == d) & (g["test_furniture"] == f)]) for d, f in conditions]
-            lines.append(f"| {name} | {variant} | " + " | ".join(cells) + " |")
+    plan = set(t.loc[with_floor_plan(t), "variant"]) if len(t) else set()
+    without = [v for v in order if v not in plan]
     seeds = sorted(set(t["seed"]))
     ci = ("mean ± 95 % Student-t half-width over seeds" if len(seeds) > 1
           else "accuracy [95 % Wilson interval over the building's test sets], one seed")
-    parts += [f"Accuracy (%) per building, method and condition ({ci}; seeds {', '.join(map(str, seeds))}):", "\n".join(lines)]
-    hardest = _hardest(t, order, conditions[0] if conditions else None)
+    parts += [f"Accuracy (%) per building, method and condition ({ci}; seeds {', '.join(map(str, seeds))}):",
+              _accuracy_table(t, names, without or order, conditions)]
+    if plan and without:  # issue 16: another information regime, a table of its own
+        parts += ["**With the floor plan** (given the building's occupancy map, which the methods above never see: "
+                  "an upper reference, not a competitor):",
+                  _accuracy_table(t, names, [v for v in order if v in plan], conditions)]
+    hardest = _hardest(t[~t["variant"].isin(plan)] if without else t, without or order, conditions[0] if conditions else None)
     if hardest is not None:
         parts.append(_confusion(ctx, t, *hardest))
         if loaded:
             parts.append(_gallery(ctx, loaded, source, hardest[0]))
     parts += ["**Source of the maps.** " + MAPS_SOURCE]
     return "\n\n".join(p for p in parts if p)
+
+
+def _accuracy_table(t: pd.DataFrame, names: list[str], variants: list[str], conditions: list[tuple[str, str]]) -> str:
+    """Accuracy per building (rows) and condition (columns) of the given variants."""
+    header = "| building | method | " + " | ".join(f"doors {d}, furniture {f}" for d, f in conditions) + " |"
+    lines = [header, "|---|---|" + "---|" * len(conditions)]
+    for name in names:
+        for variant in variants:
+            g = t[(t["building"] == name) & (t["variant"] == variant)]
+            if g.empty:
+                continue
+            cells = [accuracy_cell(g[(g["doors"] == d) & (g["test_furniture"] == f)]) for d, f in conditions]
+            lines.append(f"| {name} | {variant} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def _hardest(t: pd.DataFrame, order: list[str], condition) -> tuple[str, str, str] | None:
@@ -169,7 +171,7 @@ def _confusion(ctx: ReportContext, t: pd.DataFrame, building: str, variant: str,
         ax.set_ylabel("true room")
         ax.set_title(f"{building}: {variant} ({label})", fontsize=9)
         fig.tight_layout()
-        fig.savefig(path, dpi=100, metadata={"Software": None})
+        atomic_write(path, lambda f: fig.savefig(f, dpi=100, format="png", metadata={"Software": None}), path.parent)
         plt.close(fig)
 
     caption = (f"Hardest building: {building} (the lowest best-method accuracy at {label}); confusion matrix of its best "
@@ -197,7 +199,7 @@ def _gallery(ctx: ReportContext, loaded: dict, source, building: str) -> str:
         draw_building_map(ax, b)
         ax.set_title(f"{building}: {len(b.rooms)} rooms numbered; left out (too large) in red")
         fig.tight_layout()
-        fig.savefig(path, dpi=90, metadata={"Software": None})
+        atomic_write(path, lambda f: fig.savefig(f, dpi=90, format="png", metadata={"Software": None}), path.parent)
         plt.close(fig)
 
     out.append(ctx.figure(f"buildings_map_{building}.png", f"{building} with its rooms numbered (map.png in grey).", draw_map))
@@ -221,7 +223,7 @@ def _gallery(ctx: ReportContext, loaded: dict, source, building: str) -> str:
                 ax.set_xticks([])
                 ax.set_yticks([])
             fig.tight_layout()
-            fig.savefig(path, dpi=90, metadata={"Software": None})
+            atomic_write(path, lambda f: fig.savefig(f, dpi=90, format="png", metadata={"Software": None}), path.parent)
             plt.close(fig)
 
         caption = (f"Characters of lookalike rooms of {building} (rooms {', '.join(str(r.number) for r in group)}): one test "
