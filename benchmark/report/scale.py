@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from gslbench.benchmark.report import data as rd
-from gslbench.benchmark.report.buildings import wilson
+
 from gslbench.benchmark.report.context import ReportContext
 from gslbench.benchmark.report.figures import _figure, _save, _styled
 
@@ -67,7 +67,7 @@ def accuracy_text(g: pd.DataFrame) -> str:
         return f"{m:.1f} ± {h:.1f}"
     n = int(g["n_test"].sum())
     correct = float((g["accuracy"] * g["n_test"]).sum())
-    lo, hi = wilson(correct, n)
+    lo, hi = rd.wilson(correct, n)
     return f"{100 * correct / n:.1f} [{lo * 100:.0f}–{hi * 100:.0f}]"
 
 
