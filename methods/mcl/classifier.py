@@ -64,7 +64,8 @@ class MCLClassifier(Method):
     initial_heading : {"uniform", "believed"}
         Start headings uniform (kidnapped), or the robot's dead-reckoned start heading.
     random_state : int or None
-        Seed of the filter's draws (the harness seeds it per cell).
+        Seed of the filter's draws (default 0, like every method's: two fits with the defaults agree;
+        the harness seeds it per cell). None draws fresh entropy.
 
     Attributes
     ----------
@@ -94,7 +95,7 @@ class MCLClassifier(Method):
         clearance_m: float = 0.25,
         free_checks: int = 3,
         initial_heading: str = "uniform",
-        random_state: int | None = None,
+        random_state: int | None = 0,
     ) -> None:
         self.particles = particles
         self.rotation_noise_deg = rotation_noise_deg
