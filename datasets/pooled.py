@@ -188,7 +188,11 @@ class PooledSource(DataSource):
         names = ", ".join(f"{p.get('source')}" + (f" (as {p[LABEL_KEY]}/…)" if p.get(LABEL_KEY) else "") for p in parts)
 
         def vals(name: str) -> str:
-            return " / ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in values.get(name, [])) or "n/a"
+            # the corruption is not a column of the pool's rows: read it from the parts' tables
+            kind, key = name.split("_", 1)
+            stated = {p.get(f"{kind}_corruption", {}).get(key) for p in parts} - {None}
+            given = [v for v in values.get(name, []) if v is not None and v == v] or sorted(stated) or [None]
+            return " / ".join(f"{v:g}" if isinstance(v, (int, float)) else "n/a" if v is None else str(v) for v in given)
 
         n_rooms = table.get("n_rooms", ALL)
         n_text = ", ".join(map(str, n_rooms)) if isinstance(n_rooms, list) else str(n_rooms)

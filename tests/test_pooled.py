@@ -116,3 +116,11 @@ def test_the_pool_round_trips_through_its_dict(pool_config):
     again = PooledSource.from_table(source.to_dict(), pool_config.parent, "[dataset]")
     assert again.with_seed(1).parts()[1].data_key() == source.with_seed(1).parts()[1].data_key()
     assert again.cell_payload() == source.cell_payload()
+
+
+def test_the_setting_text_reads_the_corruption_from_the_parts_tables():
+    part = {"source": "rooms", "train_corruption": {"sonar": 0.05, "rotation_deg": 9.0, "translation": 0.05},
+            "test_corruption": {"sonar": 0.15, "rotation_deg": 18.0, "translation": 0.1}}
+    text = PooledSource.describe_setting({"part": [part, part], "n_rooms": [10]}, {}, "1 test set")
+    assert "trained at C_s = 0.05, C_r = 9°, C_t = 0.05, tested at C_s = 0.15, C_r = 18°, C_t = 0.1" in text
+    assert "n/a" not in text
