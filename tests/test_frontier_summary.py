@@ -60,3 +60,16 @@ def test_a_missing_folder_is_one_line_and_exit_2(tmp_path, capsys):
     assert main([str(tmp_path / "nope")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no such folder" in err
+
+
+def test_unknown_rows_apply_the_threshold_chosen_on_the_training_sets():
+    scores = [float(k + 1) for k in range(20)] + [0.5, 0.7, 30.0, 0.1]
+    y_true = [k % 3 for k in range(20)] + [-1, -1, -1, -1]
+    row = _row("m", 0, "test", 1.0, unknown_rooms='["storage"]', scores=json.dumps(scores),
+               y_true=json.dumps(y_true), y_pred=json.dumps([max(t, 0) for t in y_true]), score_threshold=5.5)
+    table = unknown_rows(pd.DataFrame([row]))
+    # known scores 6..20 pass 5.5 (15 of 20); unknown 0.5, 0.7 and 0.1 fall below it (3 of 4), 30 passes
+    assert table["trained_accepted_pct"].iloc[0] == 75.0
+    assert table["trained_rejected_pct"].iloc[0] == 75.0
+    without = unknown_rows(pd.DataFrame([{**row, "score_threshold": float("nan")}]))
+    assert pd.isna(without["trained_rejected_pct"].iloc[0])

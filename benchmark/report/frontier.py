@@ -22,7 +22,7 @@ import pandas as pd
 from sklearn.metrics import roc_auc_score
 
 from gslbench.benchmark.report.data import mean_ci
-from gslbench.benchmark.report.open_set import OPERATING_ACCEPTANCE, at_acceptance, seed_arrays
+from gslbench.benchmark.report.open_set import OPERATING_ACCEPTANCE, at_acceptance, at_threshold, seed_arrays
 from gslbench.datasets.errors import InputError
 
 
@@ -94,12 +94,20 @@ def unknown_rows(results: pd.DataFrame) -> pd.DataFrame:
         rejected = [100.0 * at_acceptance(*a, OPERATING_ACCEPTANCE)["rejected"] for a in arrays]
         auroc = [roc_auc_score(t >= 0, s) for s, t, _ in arrays if (t >= 0).any() and (t < 0).any()]
         rej, rej_ci = mean_ci(rejected)
+        # the threshold a robot could use: chosen by cross-validation over the training sets (score_threshold)
+        trained = []
+        for _, r in g.iterrows():
+            a = seed_arrays(r)
+            if a is not None and pd.notna(r.get("score_threshold")):
+                trained.append(at_threshold(a[0], a[1], float(r["score_threshold"])))
         out.append({"method": method, "variant": variant, "seeds": len(arrays), "rejected_pct": rej, "rejected_ci": rej_ci,
                     "auroc": float(np.mean(auroc)) if auroc else math.nan,
+                    "trained_rejected_pct": 100.0 * (1.0 - float(np.mean([x["false_positive"] for x in trained]))) if trained else math.nan,
+                    "trained_accepted_pct": 100.0 * float(np.mean([x["accepted"] for x in trained])) if trained else math.nan,
                     "closed_pct": float(100.0 * g["accuracy"].mean()), "cost_ms": _cost_ms(g),
                     "train_s": float(g["train_s"].mean())})
     frame = pd.DataFrame(out, columns=["method", "variant", "seeds", "rejected_pct", "rejected_ci", "auroc",
-                                       "closed_pct", "cost_ms", "train_s"])
+                                       "trained_rejected_pct", "trained_accepted_pct", "closed_pct", "cost_ms", "train_s"])
     return frame.sort_values("rejected_pct", ascending=False, kind="stable").reset_index(drop=True)
 
 
@@ -107,6 +115,10 @@ def _ratio(cost_ms: float, table: pd.DataFrame, baseline: str) -> str:
     """``cost_ms`` over the ``baseline`` variant's (same table), e.g. ``1.8×``; ``—`` without it."""
     base = table[table["variant"] == baseline]["cost_ms"]
     return f"{cost_ms / float(base.iloc[0]):.2f}×" if len(base) and float(base.iloc[0]) > 0 else "—"
+
+
+def _num(value: float) -> str:
+    return "—" if math.isnan(value) else f"{value:.2f}"
 
 
 def _pm(value: float, ci: float) -> str:
@@ -138,12 +150,16 @@ def unknown_section(table: pd.DataFrame, baseline: str = BASELINE) -> list[str]:
              f"Best: {best['variant']} {best['rejected_pct']:.2f} % rejected "
              f"({_verdict(best['rejected_pct'], UNKNOWN_REJECTION_PCT)}), AUROC {best['auroc']:.3f} "
              f"({_verdict(best['auroc'], UNKNOWN_AUROC, '', 4)}); best AUROC of any variant {table['auroc'].max():.4f}.", "",
-             "| method | variant | seeds | rejected % (mean ± 95 % CI) | AUROC | known rooms' accuracy % | ms per test set "
-             "| × baseline | train s |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "The threshold of the first columns is read off the test scores (it describes the trade-off); "
+             "the robot's own threshold is chosen by cross-validation over the training sets (`score_threshold`): "
+             "the columns \"training threshold\" give the unknown sets it rejects and the known sets it accepts.", "",
+             "| method | variant | seeds | rejected % (mean ± 95 % CI) | AUROC | training threshold: rejected % "
+             "| training threshold: known accepted % | known rooms' accuracy % | ms per test set | × baseline | train s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for _, r in table.iterrows():
         lines.append(f"| {r['method']} | {r['variant']} | {r['seeds']} | {_pm(r['rejected_pct'], r['rejected_ci'])} "
-                     f"| {r['auroc']:.4f} | {r['closed_pct']:.2f} | {r['cost_ms']:.3g} | {_ratio(r['cost_ms'], table, baseline)} "
+                     f"| {r['auroc']:.4f} | {_num(r['trained_rejected_pct'])} | {_num(r['trained_accepted_pct'])} "
+                     f"| {r['closed_pct']:.2f} | {r['cost_ms']:.3g} | {_ratio(r['cost_ms'], table, baseline)} "
                      f"| {r['train_s']:.3g} |")
     return lines + [""]
 
