@@ -56,3 +56,17 @@ def two_offices(door_value: int = WALL) -> tuple[np.ndarray, np.ndarray]:
     rooms = occ.copy()
     rooms[door, mid - 1 : mid + 1] = door_value
     return rooms, occ
+
+
+#: the ``[[dataset.part]]`` tables of a pool of the buildings under ``maps/`` and the built-in rooms
+POOL_PARTS = """
+[[dataset.part]]
+source = "buildings"
+buildings = "maps"
+per_building = false
+
+[[dataset.part]]
+source = "rooms"
+rooms = "builtin"
+label = "builtin"
+"""

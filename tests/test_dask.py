@@ -10,7 +10,7 @@ from pathlib import Path
 
 import distributed  # a hard dependency (dask[distributed] in pyproject.toml): no importorskip
 import pytest
-from building_maps import two_offices, write_building
+from building_maps import POOL_PARTS, two_offices, write_building
 
 from gslbench.benchmark.cli.main import main
 from gslbench.datasets.dataset import Dataset
@@ -91,15 +91,7 @@ train_per_room = 3
 test_per_room = 2
 seeds = [0]
 
-[[dataset.part]]
-source = "buildings"
-buildings = "maps"
-per_building = false
-
-[[dataset.part]]
-source = "rooms"
-rooms = "builtin"
-label = "builtin"
+""" + POOL_PARTS + """
 
 [[method]]
 name = "nearest-centroid"

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from building_maps import two_offices, write_building
+from building_maps import POOL_PARTS, two_offices, write_building
 
 from gslbench.benchmark.harness.config import load_config
 from gslbench.datasets.errors import InputError
@@ -21,15 +21,7 @@ train_per_room = 2
 test_per_room = 1
 seeds = [0, 1]
 
-[[dataset.part]]
-source = "buildings"
-buildings = "maps"
-per_building = false
-
-[[dataset.part]]
-source = "rooms"
-rooms = "builtin"
-label = "builtin"
+""" + POOL_PARTS + """
 
 [[method]]
 name = "scancontext"

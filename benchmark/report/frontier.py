@@ -88,18 +88,16 @@ def unknown_rows(results: pd.DataFrame) -> pd.DataFrame:
     rows = results[(results["condition"] == "test") & results["unknown_rooms"].notna()]
     out = []
     for (method, variant), g in rows.groupby(["method", "variant"], sort=False):
-        arrays = [a for a in (seed_arrays(r) for _, r in g.iterrows()) if a is not None]
+        seeded = [(r, a) for r, a in ((r, seed_arrays(r)) for _, r in g.iterrows()) if a is not None]
+        arrays = [a for _, a in seeded]
         if not arrays:
             continue
         rejected = [100.0 * at_acceptance(*a, OPERATING_ACCEPTANCE)["rejected"] for a in arrays]
         auroc = [roc_auc_score(t >= 0, s) for s, t, _ in arrays if (t >= 0).any() and (t < 0).any()]
         rej, rej_ci = mean_ci(rejected)
         # the threshold a robot could use: chosen by cross-validation over the training sets (score_threshold)
-        trained = []
-        for _, r in g.iterrows():
-            a = seed_arrays(r)
-            if a is not None and pd.notna(r.get("score_threshold")):
-                trained.append(at_threshold(a[0], a[1], float(r["score_threshold"])))
+        trained = [at_threshold(a[0], a[1], float(r["score_threshold"])) for r, a in seeded
+                   if pd.notna(r.get("score_threshold"))]
         out.append({"method": method, "variant": variant, "seeds": len(arrays), "rejected_pct": rej, "rejected_ci": rej_ci,
                     "auroc": float(np.mean(auroc)) if auroc else math.nan,
                     "trained_rejected_pct": 100.0 * (1.0 - float(np.mean([x["false_positive"] for x in trained]))) if trained else math.nan,

@@ -32,7 +32,7 @@ def per_room(ctx: ReportContext) -> str | None:
     else:  # a t-interval over one or two values says nothing: count the test sets instead
         how = (f"the share over all its test sets with a 95 % Wilson interval [low–high] over those test sets "
                f"(fewer than {MIN_VALUES_FOR_T} results per {noun}, too few for an interval over seeds)")
-        wide = _wilson_table(frame, noun)
+        wide = rt.group_table(frame, "md", several=False, group=noun, cells=_wilson_cells(frame))
     return "\n".join([
         f"## Accuracy per {noun}", "",
         f"Each method's best variant on the main test sets: per {noun}, the share of that {noun}'s "
@@ -42,15 +42,10 @@ def per_room(ctx: ReportContext) -> str | None:
     ])
 
 
-def _wilson_table(frame: pd.DataFrame, noun: str) -> pd.DataFrame:
-    """Rows = classes, a column per variant: ``acc [low–high]`` (percent, Wilson over test sets)."""
-    def cell(correct: int, n: int) -> str:
+def _wilson_cells(frame: pd.DataFrame) -> list[str]:
+    """Each row's ``acc [low–high]`` (percent, Wilson over its test sets)."""
+    cells = []
+    for correct, n in zip(frame["correct"], frame["sets"]):
         lo, hi = rd.wilson(correct, n)
-        return f"{100.0 * correct / n:.1f} [{100 * lo:.0f}–{100 * hi:.0f}]"
-
-    frame = frame.assign(cell=[cell(c, n) for c, n in zip(frame["correct"], frame["sets"])])
-    wide = frame.pivot_table(index="group", columns="variant", values="cell", aggfunc="first").reindex(
-        index=list(dict.fromkeys(frame["group"])), columns=list(dict.fromkeys(frame["variant"]))).fillna("")
-    wide.insert(0, noun, wide.index)
-    wide.columns = [noun, *wide.columns[1:]]
-    return wide.reset_index(drop=True)
+        cells.append(f"{100.0 * correct / n:.1f} [{100 * lo:.0f}–{100 * hi:.0f}]")
+    return cells

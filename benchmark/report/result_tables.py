@@ -48,11 +48,15 @@ def text_cell(value: str, fmt: str) -> str:
     return tex_escape(value) if fmt == "latex" else value
 
 
-def group_table(frame: pd.DataFrame, fmt: str, several: bool, group: str) -> pd.DataFrame:
-    """A ``--by room`` or ``--by condition`` frame pivoted: rows = groups, a column per variant."""
+def group_table(frame: pd.DataFrame, fmt: str, several: bool, group: str,
+                cells: list[str] | None = None) -> pd.DataFrame:
+    """A ``--by room`` or ``--by condition`` frame pivoted: rows = groups, a column per variant.
+
+    ``cells``: each row's cell text (default: accuracy ± CI in ``fmt``)."""
     column = [f"{r}: {v}" if several else v for r, v in zip(frame["results"], frame["variant"])]
-    frame = frame.assign(column=column, cell=[accuracy(m, c, fmt) for m, c in zip(frame["accuracy_pct"],
-                                                                                  frame["accuracy_ci"])])
+    if cells is None:
+        cells = [accuracy(m, c, fmt) for m, c in zip(frame["accuracy_pct"], frame["accuracy_ci"])]
+    frame = frame.assign(column=column, cell=cells)
     groups = list(dict.fromkeys(frame["group"]))
     if group == "condition":
         groups.sort(key=condition_order)

@@ -104,6 +104,17 @@ def _diamond(x, y):
 
 
 @numba.njit(cache=True, inline="always")
+def _in_cone(bearing, centre, half, two_pi):
+    """Whether ``bearing`` lies within ``half`` of a cone's ``centre`` (the offset wrapped to (-pi, pi])."""
+    off = bearing - centre
+    if off > np.pi:
+        off -= two_pi
+    elif off < -np.pi:
+        off += two_pi
+    return abs(off) <= half + 1e-12
+
+
+@numba.njit(cache=True, inline="always")
 def _sector(p, per_unit, n_sectors):
     """The sector of diamond angle ``p`` (taken modulo 4; ``p`` within one turn of [0, 4))."""
     if p < 0.0:
@@ -305,12 +316,7 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
                 wanted = False
                 for c in range(sec_n_cones[q]):  # the cones covering its sector: no other can contain it
                     i = sec_cones[q, c]
-                    off = bearing - ring[i]
-                    if off > np.pi:
-                        off -= two_pi
-                    elif off < -np.pi:
-                        off += two_pi
-                    if abs(off) <= half + 1e-12 and d < best[i]:
+                    if _in_cone(bearing, ring[i], half, two_pi) and d < best[i]:
                         wanted = True
                         break
                 if not wanted:
@@ -322,12 +328,7 @@ def ring_ranges(poses, ring, cone, segs, normals, seg_vertex, verts, cutoff_rad,
                     continue
                 for c in range(sec_n_cones[q]):
                     i = sec_cones[q, c]
-                    off = bearing - ring[i]
-                    if off > np.pi:
-                        off -= two_pi
-                    elif off < -np.pi:
-                        off += two_pi
-                    if abs(off) <= half + 1e-12 and d < best[i]:
+                    if _in_cone(bearing, ring[i], half, two_pi) and d < best[i]:
                         best[i] = d
         for i in range(n_t):
             if min_range <= best[i] <= max_range:
