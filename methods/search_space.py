@@ -14,8 +14,8 @@ declaration must lie inside the constraints: :func:`outside_constraints` names w
 (``check_method``'s ``search space`` check). Plugins may declare one; an empty space (the
 default) means a tuning study has nothing to search for the method.
 
-This module imports nothing heavy (no Optuna): the tuning runner that will turn a space into a
-sampler's distributions is not built yet (issue 26).
+This module imports nothing heavy (no Optuna): ``gslbench tune``
+(:mod:`gslbench.benchmark.tuning.space`) turns a space into the sampler's distributions.
 """
 
 from __future__ import annotations

@@ -111,6 +111,16 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--wait", type=float, default=0.0, metavar="SECONDS",
                      help="wait up to SECONDS for another run on the same OUT to finish (default: refuse at once)")
 
+    tune = sub.add_parser("tune", help="tune every method of a tuning config: the same seeded search and trial budget for each")
+    tune.add_argument("config", type=Path, help="a tuning config (tuning seeds 90-99 only; one value per parameter)")
+    tune.add_argument("--budget", type=int, required=True, metavar="N", help="trials per method (the same for every method)")
+    tune.add_argument("--out", type=Path, required=True, help="output directory (results.sqlite, trials.csv, report.md)")
+    tune.add_argument("--jobs", type=int, help="parallel local workers for a trial's cells (overrides [execution].jobs)")
+    tune.add_argument("--force", action="store_true", help="accept an OUT that holds another config's results; its rows are kept")
+    tune.add_argument("--quiet", action="store_true", help="log lines instead of progress bars")
+    tune.add_argument("--wait", type=float, default=0.0, metavar="SECONDS",
+                      help="wait up to SECONDS for another run on the same OUT to finish (default: refuse at once)")
+
     rep = sub.add_parser("report", help="write the markdown report of a results directory")
     rep.add_argument("dir", type=Path)
     rep.add_argument("--out", type=Path, help="report path (default: DIR/report.md)")
@@ -203,6 +213,11 @@ def dispatch(args: argparse.Namespace) -> int:
             force=args.force, quiet=args.quiet, report=not args.no_report, wait=args.wait,
             method=args.method, fail_fast=args.fail_fast,
         )
+    if args.command == "tune":
+        from gslbench.benchmark.cli.tune_command import tune_command
+
+        return tune_command(args.config, args.out, args.budget, jobs=args.jobs, force=args.force, quiet=args.quiet,
+                            wait=args.wait)
     if args.command == "report":
         from gslbench.benchmark.report.writer import write_report
 

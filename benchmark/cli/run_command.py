@@ -56,7 +56,14 @@ def effective_execution(config: BenchmarkConfig, jobs: int | None, scheduler: st
     return execution
 
 
-def _check_same_config(store: ResultStore, config: BenchmarkConfig, out: Path, force: bool) -> None:
+def check_same_config(store: ResultStore, config: BenchmarkConfig, out: Path, force: bool) -> None:
+    """Refuse an OUT whose last run was of another config (``force``: accept it, the old rows stay).
+
+    Raises
+    ------
+    InputError
+        OUT holds results of a different config and ``force`` is not set.
+    """
     last = store.last_run()
     if last is None or last["config_key"] == config.key():
         return
@@ -68,8 +75,8 @@ def _check_same_config(store: ResultStore, config: BenchmarkConfig, out: Path, f
     _say(f"--force: {out} holds results of another config; its rows stay beside this run's")
 
 
-def _generate(config: BenchmarkConfig, cells: list[Cell], cache: Path, execution: Execution, quiet: bool,
-              transport: Transport | None) -> None:
+def generate_missing(config: BenchmarkConfig, cells: list[Cell], cache: Path, execution: Execution, quiet: bool,
+                     transport: Transport | None) -> None:
     """Generate every dataset the cells need and the cache lacks, each once (a pooled source's
     parts are shared by its subsets): on local workers, or on the Dask cluster (``transport``),
     into ``OUT/cache`` either way."""
@@ -92,7 +99,7 @@ def _generate(config: BenchmarkConfig, cells: list[Cell], cache: Path, execution
         progress.close()
 
 
-def _cell_tasks(plan: "_Plan", cache: Path, transport: Transport | None) -> tuple[object, list[tuple]]:
+def _cell_tasks(plan: "Plan", cache: Path, transport: Transport | None) -> tuple[object, list[tuple]]:
     """The function and arguments of every planned cell: the cache folder, or (through the
     cluster) the cell's dataset files, each scattered into the cluster once."""
     if transport is None or transport.shared:
@@ -119,7 +126,7 @@ def _label(cell: Cell, rows: list[dict]) -> str:
 
 
 @dataclasses.dataclass
-class _Plan:
+class Plan:
     """What this invocation has to do."""
 
     conditions: dict[str, list[Condition]]  # data key -> conditions of its cells
@@ -129,7 +136,8 @@ class _Plan:
     n_skipped: int
 
 
-def _record_run(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], execution: Execution, backend: str) -> str:
+def record_run(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], execution: Execution, backend: str) -> str:
+    """Record a new run of ``cfg`` in the store's ``runs`` table (config, machine, versions, commit); return its id."""
     run_id = f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}-{uuid.uuid4().hex[:6]}"
     store.start_run({
         "run_id": run_id, "config_key": cfg.key(), "config_toml": cfg.text, "config_json": cfg.canonical_json(),
@@ -165,7 +173,7 @@ def select_method(cells: list[Cell], cfg: BenchmarkConfig, method: str | None) -
     return chosen
 
 
-def _plan(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: str, logs: RunLogs) -> _Plan:
+def plan_cells(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: str, logs: RunLogs) -> Plan:
     """Skip the complete cells; record the ones their method declares invalid; the rest run."""
     conds: dict[str, list[Condition]] = {}
     for cell in cells:
@@ -182,12 +190,12 @@ def _plan(store: ResultStore, cfg: BenchmarkConfig, cells: list[Cell], run_id: s
             store.write_cell(cell.key, [skipped_row(cell, reason)], wanted[cell.key], run_id)
             logs.skipped(cell.variant, cell.seed, cell.key, reason)
             n_skipped += 1
-    return _Plan(conds, wanted, to_run, len(done), n_skipped)
+    return Plan(conds, wanted, to_run, len(done), n_skipped)
 
 
-def _run_cells(store: ResultStore, plan: _Plan, n_cells: int, cache: Path, execution: Execution,
-               run_id: str, quiet: bool, logs: RunLogs, fail_fast: bool = False,
-               transport: Transport | None = None) -> int:
+def run_planned(store: ResultStore, plan: Plan, n_cells: int, cache: Path, execution: Execution,
+                run_id: str, quiet: bool, logs: RunLogs, fail_fast: bool = False,
+                transport: Transport | None = None) -> int:
     """Run the planned cells, committing each as it finishes; return the number that failed.
 
     Each finished cell is a line of ``run.log``; a failed one's traceback goes to ``errors.log``.
@@ -297,8 +305,8 @@ def _run(cfg: BenchmarkConfig, cells: list[Cell], execution: Execution, backend:
         if report:
             check_inside(out / "figures" / "report.png", out)
         store = stack.enter_context(ResultStore(out))
-        _check_same_config(store, cfg, out, force)
-        run_id = _record_run(store, cfg, cells, execution, backend)
+        check_same_config(store, cfg, out, force)
+        run_id = record_run(store, cfg, cells, execution, backend)
         logs = RunLogs(out, run_id)
         only = f" (--method {method})" if method else ""
         commit = git_commit()
@@ -306,7 +314,7 @@ def _run(cfg: BenchmarkConfig, cells: list[Cell], execution: Execution, backend:
         if commit is not None and commit.endswith("-dirty"):
             _say(f"note: the gslbench checkout has uncommitted changes (commit {commit}); the report will say so. "
                  "Commit first to make a report that names the code it was made from")
-        plan = _plan(store, cfg, cells, run_id, logs)
+        plan = plan_cells(store, cfg, cells, run_id, logs)
         where = f"dask at {execution.scheduler}" if backend == "dask" else f"{backend}, jobs={execution.jobs}"
         counts = (f"{len(cells)} cells{only}: {plan.n_done} already done, {plan.n_skipped} skipped, "
                   f"{len(plan.to_run)} to run ({where})")
@@ -315,8 +323,8 @@ def _run(cfg: BenchmarkConfig, cells: list[Cell], execution: Execution, backend:
         transport = None if client is None else choose_transport(client, out / "cache", execution.datasets)
         logs.line(transport.description if transport else f"datasets: {out / 'cache'}, on this machine")
         try:
-            _generate(cfg, plan.to_run, out / "cache", execution, quiet, transport)
-            failures = _run_cells(store, plan, len(cells), out / "cache", execution, run_id, quiet, logs, fail_fast,
+            generate_missing(cfg, plan.to_run, out / "cache", execution, quiet, transport)
+            failures = run_planned(store, plan, len(cells), out / "cache", execution, run_id, quiet, logs, fail_fast,
                                   transport)
         except FailFast as stop:
             _fail_fast_stop(stop, logs)

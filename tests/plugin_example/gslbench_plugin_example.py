@@ -3,7 +3,8 @@
 It shows everything a plugin author writes: subclass :class:`gslbench.methods.base.ImageMethod` (which
 provides ``prepare``: gross shifting and digitization), declare each parameter's constraints in
 ``parameter_constraints``, store the parameters unchanged in ``__init__``, and write ``fit``
-(which starts with ``self.check_params()``) and ``predict``. Register the class in your own
+(which starts with ``self.check_params()``) and ``predict``; optionally declare the ranges that
+``gslbench tune`` searches in ``search_space`` (inside the constraints). Register the class in your own
 ``pyproject.toml`` under the entry-point group ``gslbench.methods``, then run
 ``gslbench check nearest-centroid``.
 
@@ -16,6 +17,7 @@ import numpy as np
 
 from gslbench.methods.base import ImageMethod, Synapses
 from gslbench.methods.constraints import InstanceOf, Options, Real
+from gslbench.methods.search_space import Choice, FloatRange
 
 
 class NearestCentroid(ImageMethod):
@@ -31,6 +33,8 @@ class NearestCentroid(ImageMethod):
 
     # read by check_params (the harness skips a cell whose params it refuses) and `gslbench methods`
     parameter_constraints = {"metric": [Options("euclidean", "manhattan")], "shrink": [Real(0, 1, closed="left")]}
+    # what `gslbench tune` searches (optional; checked to lie inside the constraints by `gslbench check`)
+    search_space = {"metric": Choice("euclidean", "manhattan"), "shrink": FloatRange(0.0, 0.9)}
 
     def __init__(self, metric: str = "euclidean", shrink: float = 0.0):
         self.metric = metric

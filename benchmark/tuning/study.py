@@ -1,0 +1,190 @@
+"""The trials of ``gslbench tune``: one seeded search per ``[[method]]``, the same budget for each.
+
+Rule (the same for every method; docs/reference/tuning.md):
+
+* a trial fixes every searched parameter to one value and runs the method's cells on every seed
+  of the config (tuning seeds only, :mod:`.rules`), through the same harness and results store
+  as ``gslbench run``; its value is the mean over the seeds of the ``test`` condition's accuracy
+  (the validation sets, drawn from the tuning seeds at the config's own test condition);
+* trial 0 is the method's current default (when it lies inside the declared space), so that
+  every report shows the default beside the best; the other trials are proposed by Optuna's
+  TPE sampler, seeded per method and trial number (:func:`trial_seed`);
+* a trial whose cell fails, or that scores no test set, is a failed trial (no value); it counts
+  against the budget;
+* the best trial: the highest value; ties go to the earliest trial (the default first).
+
+Resuming: the proposals depend only on the seeds and the values of the earlier trials, and every
+finished cell is in ``OUT/results.sqlite``; a rerun of the same command proposes the same trials,
+finds their cells done, and goes on where the interrupted run stopped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import optuna
+
+from gslbench.methods.base import load_method, method_parameters
+from gslbench.methods.search_space import Choice
+
+from gslbench.benchmark.harness.config import BenchmarkConfig, MethodEntry
+from gslbench.benchmark.harness.matrix import Cell, expand, same_value
+from gslbench.benchmark.harness.store import ResultStore
+from gslbench.benchmark.tuning.space import decode, distributions, encode
+
+#: the sampler of every method's search (Optuna's default sampler; its own defaults otherwise)
+SAMPLER = "optuna.samplers.TPESampler"
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One finished trial.
+
+    Attributes
+    ----------
+    number : int
+        0 for the default, then 1, 2, ...
+    params : dict
+        The searched parameters' values (fixed ones are the entry's).
+    value : float or None
+        Mean validation accuracy over the seeds; None for a failed trial.
+    per_seed : dict
+        Seed -> accuracy (None where the cell failed).
+    origin : str
+        ``"default"`` or ``"sampler"``.
+    error : str or None
+        Why the trial failed (the first failed cell's error).
+    """
+
+    number: int
+    params: dict[str, Any]
+    value: float | None
+    per_seed: dict[int, float | None]
+    origin: str
+    error: str | None = None
+
+
+@dataclass(frozen=True)
+class MethodStudy:
+    """The trials of one ``[[method]]`` entry."""
+
+    entry: MethodEntry
+    space: dict[str, Any]
+    trials: tuple[Trial, ...]
+
+    @property
+    def best(self) -> Trial | None:
+        """The highest value; ties to the earliest trial; None when every trial failed."""
+        scored = [t for t in self.trials if t.value is not None]
+        return max(scored, key=lambda t: (t.value, -t.number)) if scored else None
+
+    @property
+    def default(self) -> Trial | None:
+        """The default's trial (None when the default lies outside the space)."""
+        return next((t for t in self.trials if t.origin == "default"), None)
+
+
+#: runs the cells of one trial into the store and returns them (the harness's plan, generate, run)
+CellRunner = Callable[[BenchmarkConfig, list[Cell]], None]
+
+
+def searched_space(entry: MethodEntry) -> dict[str, Any]:
+    """The method's declared ``search_space`` less the parameters the entry fixes."""
+    space = getattr(load_method(entry.name), "search_space", {})
+    return {name: dim for name, dim in space.items() if name not in entry.params}
+
+
+def default_inside(space: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any] | None:
+    """The searched parameters' defaults, or None if one lies outside its dimension."""
+    values = {}
+    for name, dim in space.items():
+        value = defaults.get(name)
+        if isinstance(dim, Choice):
+            match = next((c for c in dim.choices if same_value(c, value)), None)
+            if match is None:
+                return None
+            values[name] = match
+        elif isinstance(value, bool) or not isinstance(value, (int, float)) or not dim.low <= value <= dim.high:
+            return None
+        else:
+            values[name] = value
+    return values
+
+
+def trial_seed(entry: MethodEntry, number: int) -> int:
+    """The sampler's seed for one trial of one entry: from its method, label and trial number."""
+    text = f"{entry.name}|{entry.label or ''}|{number}"
+    return int(hashlib.sha256(text.encode()).hexdigest()[:8], 16)
+
+
+def trial_config(config: BenchmarkConfig, entry: MethodEntry, params: dict[str, Any]) -> BenchmarkConfig:
+    """The config of one trial: only ``entry``, with the trial's values fixed."""
+    fixed = {**entry.params, **{k: (_config_value(v),) for k, v in params.items()}}
+    return dataclasses.replace(config, methods=(MethodEntry(entry.name, fixed, entry.label),))
+
+
+def _config_value(value: Any) -> Any:
+    """A value as a config gives it (arrays as tuples, so the cell key matches a config's)."""
+    return tuple(_config_value(v) for v in value) if isinstance(value, (list, tuple)) else value
+
+
+def _score(store: ResultStore, cells: list[Cell]) -> tuple[float | None, dict[int, float | None], str | None]:
+    """Mean ``test`` accuracy over the cells (one per seed), per seed, and the first error."""
+    keys = {c.key: c.seed for c in cells}
+    rows = [r for r in store.rows() if r["cell_key"] in keys and r["condition"] == "test"]
+    per_seed: dict[int, float | None] = {keys[r["cell_key"]]: r["accuracy"] for r in rows}
+    error = next((f"seed {keys[r['cell_key']]}: {r['status']}: {r['error']}" for r in rows if r["status"] != "ok"), None)
+    accs = [per_seed.get(c.seed) for c in cells]
+    if error is not None or any(a is None or math.isnan(a) for a in accs):
+        return None, per_seed, error or "no accuracy (no test set scored)"
+    return sum(accs) / len(accs), per_seed, None
+
+
+def tune_entry(config: BenchmarkConfig, entry: MethodEntry, budget: int, store: ResultStore,
+               run_cells: CellRunner) -> MethodStudy:
+    """``budget`` trials of one entry (trial 0 the default, when inside the space).
+
+    Parameters
+    ----------
+    config : BenchmarkConfig
+        The tuning config (checked by :func:`gslbench.benchmark.tuning.rules.check_tuning_config`).
+    entry : MethodEntry
+        One of its ``[[method]]`` entries, every parameter fixed to one value.
+    budget : int
+        Trials for this entry (every entry gets the same).
+    store : ResultStore
+        The open results store of OUT (cells already there are not run again).
+    run_cells : callable
+        ``run_cells(trial_config, cells)`` runs the cells not yet complete into ``store``.
+
+    Returns
+    -------
+    MethodStudy
+    """
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    space = searched_space(entry)
+    dists = distributions(space)
+    study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=trial_seed(entry, 0)))
+    start = default_inside(space, method_parameters(load_method(entry.name)))
+    if start is not None:
+        study.enqueue_trial({name: encode(space[name], value) for name, value in start.items()})
+    trials = []
+    for number in range(budget):
+        study.sampler = optuna.samplers.TPESampler(seed=trial_seed(entry, number))
+        ask = study.ask(dists)
+        params = decode(space, ask.params)
+        origin = "default" if start is not None and number == 0 else "sampler"
+        cfg = trial_config(config, entry, params)
+        cells = expand(cfg)
+        run_cells(cfg, cells)
+        value, per_seed, error = _score(store, cells)
+        if value is None:
+            study.tell(ask, state=optuna.trial.TrialState.FAIL)
+        else:
+            study.tell(ask, value)
+        trials.append(Trial(number, params, value, per_seed, origin, error))
+    return MethodStudy(entry, space, tuple(trials))
