@@ -8,7 +8,8 @@ METHOD`` prints them). The checks, in order (:data:`CHECKS`):
 - ``parameter table``: ``parameter_constraints`` names every constructor parameter and nothing
   else, and the defaults pass it;
 - ``search space``: a declared ``search_space`` (optional, :mod:`gslbench.methods.search_space`)
-  names constructor parameters only, and lies inside their constraints;
+  names constructor parameters only, lies inside their constraints and contains every searched
+  default (a tuning study's trial 0 is the default);
 - ``clone and get/set params``: parameters stored unchanged, ``clone`` and ``set_params`` keep them;
 - ``fit and predict``: on a tiny generated dataset (:mod:`gslbench.methods.tiny_rooms`),
   ``prepare`` returns the same type before and after ``fit``, ``fit`` returns the estimator,
@@ -40,7 +41,7 @@ import numpy as np
 from gslbench.datasets.errors import InputError
 from gslbench.methods.base import Method, Synapses, method_parameters
 from gslbench.methods.constraints import Integer, Real, as_constraint, invalid_message
-from gslbench.methods.search_space import outside_constraints
+from gslbench.methods.search_space import defaults_outside, outside_constraints
 from gslbench.methods.tiny_rooms import tiny_floor_plan, tiny_rooms
 
 #: module prefixes a method must never import: the simulator's and the room files' ground truth
@@ -146,7 +147,7 @@ def check_parameter_table(cls: type, fitted: _Fitted) -> str:
 
 def check_search_space(cls: type, fitted: _Fitted) -> str:
     space = getattr(cls, "search_space", {})
-    bad = outside_constraints(space, getattr(cls, "parameter_constraints", {}))
+    bad = outside_constraints(space, getattr(cls, "parameter_constraints", {})) + defaults_outside(space, method_parameters(cls))
     if bad:
         raise AssertionError("search_space: " + "; ".join(bad))
     return f"{len(space)} parameter(s) searched" if space else "none declared (optional)"

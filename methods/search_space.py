@@ -86,6 +86,32 @@ def _inside(dim: Dimension, constraints: Any) -> bool:
     return any(all(c.accepts(v) for v in dim.corners()) for c in parts)
 
 
+def as_config_value(value: Any) -> Any:
+    """``value`` with lists as tuples (a config's arrays are tuples; a default may be either)."""
+    return tuple(as_config_value(v) for v in value) if isinstance(value, (list, tuple)) else value
+
+
+def contains(dim: Dimension, value: Any) -> bool:
+    """Whether ``value`` is one of the dimension's values (a bool is never a number here)."""
+    if isinstance(dim, Choice):
+        value = as_config_value(value)
+        return any(type(c) is type(value) and c == value for c in map(as_config_value, dim.choices))
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or (isinstance(dim, IntRange) and not isinstance(value, int)):
+        return False
+    return dim.low <= value <= dim.high
+
+
+def defaults_outside(space: Mapping[str, Any], defaults: Mapping[str, Any]) -> list[str]:
+    """``"name: why"`` for each searched parameter whose default the space does not contain.
+
+    A tuning study's trial 0 is the method's default (:mod:`gslbench.benchmark.tuning.study`), so
+    a declared space must contain every default it searches (``check_method``'s ``search space``
+    check).
+    """
+    return [f"{name}: the default {defaults.get(name)!r} is not in {dim!r}"
+            for name, dim in space.items() if isinstance(dim, (IntRange, FloatRange, Choice)) and not contains(dim, defaults.get(name))]
+
+
 def outside_constraints(space: Mapping[str, Any], constraints: Mapping[str, Any]) -> list[str]:
     """The parameters of ``space`` that no constraint fully accepts (empty: the space is valid).
 

@@ -47,6 +47,12 @@ class SearchesOutside(Centroids):
     search_space = {"metric": Choice("euclidean", "cosine"), "random_state": IntRange(-1, 3)}
 
 
+class SearchesWithoutItsDefault(Centroids):
+    """A search space inside the constraints that leaves out the default (trial 0 of a tuning study)."""
+
+    search_space = {"metric": Choice("manhattan")}
+
+
 class ChangesParams(Centroids):
     """Stores ``metric`` changed (scikit-learn's rule: store unchanged)."""
 

@@ -41,6 +41,7 @@ def test_a_correct_method_passes_the_in_process_checks():
 @pytest.mark.parametrize("cls, check, detail", [
     (broken.Undeclared, "parameter table", "no constraints for random_state"),
     (broken.SearchesOutside, "search space", "metric: Choice('euclidean', 'cosine') is not inside its constraints"),
+    (broken.SearchesWithoutItsDefault, "search space", "metric: the default 'euclidean' is not in Choice('manhattan',)"),
     (broken.ChangesParams, "clone and get/set params", "does not store metric unchanged"),
     (broken.ClassifiesInPrepare, "fit and predict", "prepare returns ndarray unfitted and list fitted"),
     (broken.FitSkipsValidation, "bad parameters refused", "fit accepts metric = '<not a valid value>'"),

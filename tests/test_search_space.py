@@ -9,7 +9,7 @@ import pytest
 
 from gslbench.methods.base import load_method, method_parameters
 from gslbench.methods.constraints import Boolean, Integer, ListOf, Options, Real
-from gslbench.methods.search_space import Choice, FloatRange, IntRange, outside_constraints
+from gslbench.methods.search_space import Choice, FloatRange, IntRange, contains, defaults_outside, outside_constraints
 
 BUILTIN = tuple(sorted(ep.name for ep in distribution("gslbench").entry_points if ep.group == "gslbench.methods"))
 
@@ -20,6 +20,7 @@ def test_every_builtin_method_declares_a_space_inside_its_constraints(name):
     assert cls.search_space, f"{name} declares no search_space"
     assert set(cls.search_space) <= set(method_parameters(cls))
     assert outside_constraints(cls.search_space, cls.parameter_constraints) == []
+    assert defaults_outside(cls.search_space, method_parameters(cls)) == [], "trial 0 of a tuning study is the default"
 
 
 def test_the_kohonen_searches_the_fine_shift_rotations():
@@ -53,3 +54,18 @@ def test_a_space_inside_its_constraints_passes():
     space = {"n": IntRange(1, 50, log=True), "rate": FloatRange(0.01, 0.99), "flag": Choice(False, True),
              "kind": Choice("a", "b"), "pair": Choice((1, 2), (4, 4)), "either": FloatRange(2.0, 3.0)}
     assert outside_constraints(space, CONSTRAINTS) == []
+
+
+@pytest.mark.parametrize("dim, value, inside", [
+    (IntRange(1, 10), 3, True), (IntRange(1, 10), 11, False), (IntRange(1, 10), 3.0, False), (IntRange(0, 1), True, False),
+    (FloatRange(0.0, 1.0), 1, True), (FloatRange(0.0, 1.0), 1.5, False), (FloatRange(0.0, 1.0), None, False),
+    (Choice((6, 6), (8, 8)), [8, 8], True), (Choice((6, 6), (8, 8)), (7, 7), False),
+    (Choice(False, True), 0, False), (Choice(0, 32), False, False), (Choice((), (-10.0, 10.0)), (), True),
+])
+def test_a_dimension_contains_exactly_its_values(dim, value, inside):
+    assert contains(dim, value) is inside
+
+
+def test_a_default_outside_the_space_is_named():
+    (bad,) = defaults_outside({"n": IntRange(5, 10), "kind": Choice("a", "b")}, {"n": 3, "kind": "a"})
+    assert bad.startswith("n: the default 3 is not in")

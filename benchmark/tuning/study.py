@@ -29,10 +29,10 @@ from typing import Any, Callable
 import optuna
 
 from gslbench.methods.base import load_method, method_parameters
-from gslbench.methods.search_space import Choice
+from gslbench.methods.search_space import as_config_value, contains
 
 from gslbench.benchmark.harness.config import BenchmarkConfig, MethodEntry
-from gslbench.benchmark.harness.matrix import Cell, expand, same_value
+from gslbench.benchmark.harness.matrix import Cell, expand
 from gslbench.benchmark.harness.store import ResultStore
 from gslbench.benchmark.tuning.space import decode, distributions, encode
 
@@ -99,20 +99,10 @@ def searched_space(entry: MethodEntry) -> dict[str, Any]:
 
 
 def default_inside(space: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any] | None:
-    """The searched parameters' defaults, or None if one lies outside its dimension."""
-    values = {}
-    for name, dim in space.items():
-        value = defaults.get(name)
-        if isinstance(dim, Choice):
-            match = next((c for c in dim.choices if same_value(c, value)), None)
-            if match is None:
-                return None
-            values[name] = match
-        elif isinstance(value, bool) or not isinstance(value, (int, float)) or not dim.low <= value <= dim.high:
-            return None
-        else:
-            values[name] = value
-    return values
+    """The searched parameters' defaults (as a config gives them), or None if one lies outside its dimension."""
+    if any(not contains(dim, defaults.get(name)) for name, dim in space.items()):
+        return None
+    return {name: as_config_value(defaults[name]) for name in space}
 
 
 def trial_seed(entry: MethodEntry, number: int) -> int:
@@ -123,13 +113,8 @@ def trial_seed(entry: MethodEntry, number: int) -> int:
 
 def trial_config(config: BenchmarkConfig, entry: MethodEntry, params: dict[str, Any]) -> BenchmarkConfig:
     """The config of one trial: only ``entry``, with the trial's values fixed."""
-    fixed = {**entry.params, **{k: (_config_value(v),) for k, v in params.items()}}
+    fixed = {**entry.params, **{k: (as_config_value(v),) for k, v in params.items()}}
     return dataclasses.replace(config, methods=(MethodEntry(entry.name, fixed, entry.label),))
-
-
-def _config_value(value: Any) -> Any:
-    """A value as a config gives it (arrays as tuples, so the cell key matches a config's)."""
-    return tuple(_config_value(v) for v in value) if isinstance(value, (list, tuple)) else value
 
 
 def _score(store: ResultStore, cells: list[Cell]) -> tuple[float | None, dict[int, float | None], str | None]:

@@ -178,14 +178,16 @@ class MCLClassifier(Method):
         "initial_heading": [Options(*HEADINGS)],
         "random_state": RANDOM_STATE,
     }
-    #: what a tuning study searches (issue 26): the filter and its sensor model; the motion
-    #: noise is the corruption the robot is told (fixed by design)
+    #: what a tuning study searches (issue 26): the filter and its likelihood, around the
+    #: defaults of issue 22. Fixed by design: the motion noise (the corruption the robot is told),
+    #: the echo model's spread and outlier share (fitted to the measured echo errors of the tuning
+    #: seeds, docs/mcl.md), recovery (off: one filter per room, docs/mcl.md)
     search_space = {
-        "particles": IntRange(1000, 10000, log=True),
-        "sigma_hit_m": FloatRange(0.05, 0.3, log=True),
-        "z_rand": FloatRange(0.01, 0.3, log=True),
+        "particles": IntRange(5000, 40000, log=True),
+        "tracking_particles": IntRange(500, 8000, log=True),
+        "temper": FloatRange(0.02, 0.5, log=True),
+        "echo_offset_m": FloatRange(0.0, 0.3),
         "max_distance_m": FloatRange(0.5, 3.0),
-        "alpha_fast": FloatRange(0.01, 0.3, log=True),
         "free_checks": IntRange(0, 6),
         "clearance_m": FloatRange(0.1, 0.4),
     }
