@@ -16,7 +16,7 @@ from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.simulator.corruption import stream_keys
 from gslbench.datasets.simulator.sonar import RoomGeometry
-from gslbench.datasets.simulator.generate import SPLIT_IDS, SimulatedRun, dataset_from_runs, simulate_run
+from gslbench.datasets.simulator.generate import SPLIT_IDS, SimulatedRun, dataset_from_runs, run_corruption, simulate_run
 
 
 def classes(buildings: list[Building]) -> list[tuple[Building, BuildingRoom]]:
@@ -43,7 +43,6 @@ def simulate_building_sets(
         if split not in SPLIT_IDS:
             raise InputError(f"split {split!r}: must be one of {', '.join(SPLIT_IDS)}")
         per_room = sim.train_per_room if split == "train" else sim.test_per_room
-        corruption = sim.train_corruption if split == "train" else sim.test_corruption
         furnished = split in furnish if furnish is not None else (split == "test" and spec.test_furniture == "drawn")
         for c, (building, room) in enumerate(rooms):
             if per_room == 0:
@@ -57,7 +56,8 @@ def simulate_building_sets(
                 models[(c, furnished)] = BuildingRoomModel(building, room, radius, spec.doors, furnished, max_range, walls)
             model = models[(c, furnished)]
             for k in range(per_room):
-                yield split, c, simulate_run(model, stream_keys(sim.seed, SPLIT_IDS[split], c, k), corruption, sim)
+                yield split, c, simulate_run(model, stream_keys(sim.seed, SPLIT_IDS[split], c, k),
+                                             run_corruption(sim, split, c, k), sim)
 
 
 def generate_buildings(spec: BuildingsSpec, splits: Sequence[str] = ("train", "test")) -> Dataset:

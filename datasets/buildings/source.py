@@ -32,6 +32,7 @@ from gslbench.datasets.buildings.spec import BUILDING_KEYS, DOORS, SIMULATION_KE
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.simulator.spec import SONAR_FAULTS
+from gslbench.datasets.simulator.source import mix_text
 from gslbench.datasets.source import DataSource, SimulationWork
 
 if TYPE_CHECKING:
@@ -66,7 +67,7 @@ class BuildingsSource(DataSource):
     axes: ClassVar[tuple[str, ...]] = AXES
     columns: ClassVar[dict[str, str]] = {
         "building": "TEXT", "doors": "TEXT", "test_furniture": "TEXT",
-        "train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL",
+        "train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL", "train_corruption_mix": "TEXT",
     }
     class_noun: ClassVar[str] = "room"
     given_images: ClassVar[bool] = False
@@ -205,6 +206,7 @@ class BuildingsSource(DataSource):
             "start_heading_error_deg": sim.start_heading_error_deg,
             "furniture_drawn": 1.0 if self.spec.test_furniture == "drawn" else 0.0,
             "test_dropout_rate": sim.sonar.dropout_rate, "test_false_echo_rate": sim.sonar.false_echo_rate,
+            "train_corruption_mix": mix_text(sim),
         }
 
     def floor_plan(self) -> "OccupancyMap":

@@ -30,7 +30,7 @@ BUILDING_KEYS = ("buildings", "select", "doors", "test_furniture", "min_room_are
 #: where the rooms come from: the folder's hand-drawn rooms.png, or an automatic segmentation (issue 24)
 ROOMS_FROM = ("rooms.png", "segmentation")
 SIMULATION_KEYS = (
-    "train_per_room", "test_per_room", "train_corruption", "test_corruption", "start_heading_error_deg",
+    "train_per_room", "test_per_room", "train_corruption", "train_corruption_mix", "test_corruption", "start_heading_error_deg",
     "sonar", "exploration", "seed", "sensor", "laser",
 )
 

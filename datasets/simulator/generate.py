@@ -147,6 +147,22 @@ def _test_model(base: RoomModel, keys: np.ndarray, spec: DatasetSpec) -> RoomMod
     return RoomModel(room, spec.exploration.robot_radius_m)
 
 
+#: the last word of the seed of a training run's draw from a mixed training set (a stream of its own)
+MIX_DRAW = 0x6D6978  # "mix"
+
+
+def run_corruption(spec: DatasetSpec, split: str, room: int, index: int) -> Corruption:
+    """The corruption of one run: the split's, or (a training run of a mixed training set) one of
+    ``spec.train_corruption_mix``, uniformly, drawn from ``SeedSequence([seed, split, room, index,
+    MIX_DRAW])``: independent of every other draw of the run, so the other runs do not change."""
+    if split != "train":
+        return spec.test_corruption
+    if not spec.train_corruption_mix:
+        return spec.train_corruption
+    draw = np.random.default_rng(np.random.SeedSequence([spec.seed, SPLIT_IDS[split], room, index, MIX_DRAW]))
+    return spec.train_corruption_mix[int(draw.integers(len(spec.train_corruption_mix)))]
+
+
 def simulate_sets(spec: DatasetSpec, splits: Sequence[str] = ("train", "test"), rooms: list[Room] | None = None):
     """Yield ``(split, room index, set index, SimulatedRun)`` for every set of the spec, in dataset order.
 
@@ -158,12 +174,11 @@ def simulate_sets(spec: DatasetSpec, splits: Sequence[str] = ("train", "test"), 
         if split not in SPLIT_IDS:
             raise InputError(f"split {split!r}: must be one of {', '.join(SPLIT_IDS)}")
         per_room = spec.train_per_room if split == "train" else spec.test_per_room
-        corruption = spec.train_corruption if split == "train" else spec.test_corruption
         for r, model in enumerate(models):
             for k in range(per_room):
                 keys = stream_keys(spec.seed, SPLIT_IDS[split], r, k)
                 m = _test_model(model, keys, spec) if split == "test" else model
-                yield split, r, k, simulate_run(m, keys, corruption, spec)
+                yield split, r, k, simulate_run(m, keys, run_corruption(spec, split, r, k), spec)
 
 
 def generate(spec: DatasetSpec, splits: Sequence[str] = ("train", "test")) -> Dataset:

@@ -51,7 +51,8 @@ class RoomsSource(DataSource):
     keys: ClassVar[tuple[str, ...]] = (*(f.name for f in fields(DatasetSpec) if f.name != "seed"), "unknown_rooms",
                                        "validation")
     axes: ClassVar[tuple[str, ...]] = tuple(a for a in AXES if a in (*CORRUPTION_AXES, *SPEC_FIELDS, *SONAR_FAULTS))
-    columns: ClassVar[dict[str, str]] = {"train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL"}
+    columns: ClassVar[dict[str, str]] = {"train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL",
+                                         "train_corruption_mix": "TEXT"}
     gallery_title: ClassVar[str | None] = "Room characters"
     class_noun: ClassVar[str] = "room"
 
@@ -168,6 +169,7 @@ class RoomsSource(DataSource):
             "start_heading_error_deg": spec.start_heading_error_deg,
             "test_furniture_shift_m": spec.test_furniture_shift_m, "test_furniture_remove": spec.test_furniture_remove,
             "test_dropout_rate": spec.sonar.dropout_rate, "test_false_echo_rate": spec.sonar.false_echo_rate,
+            "train_corruption_mix": mix_text(spec),
         }
 
     @property
@@ -184,6 +186,9 @@ class RoomsSource(DataSource):
             s, r, c = (_vals(values.get(f"{split}_{a}", [])) for a in ("sonar", "rotation_deg", "translation"))
             setting.append(f"C_s = {s}, C_r = {r}°, C_t = {c}")
         text = f"The main result (condition `test`): trained at {setting[0]}, tested at {setting[1]} ({sizes} per seed)."
+        mixes = [m for m in values.get("train_corruption_mix", []) if isinstance(m, str) and m]
+        if mixes:
+            text += f" Mixed training set: each training run at one of {' / '.join(mixes)}, drawn per run (the `train_*` columns: the widest)."
         if values.get("unknown_rooms"):
             text += (" Rooms withheld from training (see [Open study: unknown room](#open-study-unknown-room)) are "
                      "left out of the accuracy: it is over the test sets of trained rooms.")
@@ -292,6 +297,13 @@ def room_split(data: Dataset, split: str, unknown_rooms: Sequence[str] = ()) -> 
     """The ``split`` sets of a rooms dataset, without the unknown rooms' training sets
     (:func:`gslbench.datasets.source.dataset_split`)."""
     return dataset_split(data, split, unknown_rooms)
+
+
+def mix_text(spec: DatasetSpec) -> str | None:
+    """A mixed training set's corruptions in words (``C_s/C_r/C_t`` each, ``"; "``-joined), or None."""
+    if not spec.train_corruption_mix:
+        return None
+    return "; ".join(f"{c.sonar:g}/{c.rotation_deg:g}°/{c.translation:g}" for c in spec.train_corruption_mix)
 
 
 def _vals(values: Sequence[float]) -> str:

@@ -148,6 +148,12 @@ class DatasetSpec:
         Data sets per room; the paper's 160 / 180 over 10 rooms are 16 / 18.
     train_corruption, test_corruption : Corruption
         Corruption ranges of each split (the paper tests with larger corruption than it trains).
+        With :attr:`train_corruption_mix`, ``train_corruption`` is the mix's widest ranges (each
+        axis's largest), what the rows' ``train_*`` columns record.
+    train_corruption_mix : tuple of Corruption
+        A mixed training set (issue 26): each training run draws one of these corruptions,
+        uniformly, from its own stream (:func:`gslbench.datasets.simulator.generate.run_corruption`);
+        empty (the default): every training run at ``train_corruption``. Test sets never change.
     start_heading_error_deg : float
         Initial heading error of the lost robot, uniform in [-e, e] (disorientation studies).
     sonar : SonarSpec
@@ -184,13 +190,14 @@ class DatasetSpec:
     rotation_error: str = "accumulate"
     sensor: str = SENSOR_DEFAULT
     laser: LaserSpec = field(default_factory=LaserSpec)
+    train_corruption_mix: tuple[Corruption, ...] = ()
 
     # ------------------------------------------------------------------ hashing
     def to_dict(self) -> dict[str, Any]:
         """The spec as plain JSON-able data (nested dicts).
 
         ``rotation_error`` at its default (``"accumulate"``), the sonar fault rates at their
-        default 0, and ``sensor``/``laser`` with the default sonar are left out, so that the specs,
+        default 0, an empty ``train_corruption_mix``, and ``sensor``/``laser`` with the default sonar are left out, so that the specs,
         cache keys and cell keys of every config written before those options existed stay the same.
         """
         data = dataclasses.asdict(self)
@@ -198,6 +205,10 @@ class DatasetSpec:
             del data["sensor"], data["laser"]
         if data["rotation_error"] == ROTATION_ERROR_DEFAULT:
             del data["rotation_error"]
+        if not data["train_corruption_mix"]:
+            del data["train_corruption_mix"]
+        else:
+            data["train_corruption_mix"] = [dict(c) for c in data["train_corruption_mix"]]
         for name in SONAR_FAULTS:
             if data["sonar"][name] == 0:
                 del data["sonar"][name]
@@ -245,6 +256,8 @@ class DatasetSpec:
         for name in ("train_corruption", "test_corruption"):
             if name in table:
                 kwargs[name] = _sub(Corruption, table[name], f"{where}.{name}")
+        if "train_corruption_mix" in table:
+            kwargs.update(_mix(table, where))
         if "sonar" in table:
             kwargs["sonar"] = _validate_sonar(_sub(SonarSpec, table["sonar"], f"{where}.sonar", "sonar"), f"{where}.sonar")
         if "exploration" in table:
@@ -269,6 +282,23 @@ class DatasetSpec:
         if "rooms" in table:
             kwargs["rooms"] = _rooms(table["rooms"], f"{where}.rooms")
         return cls(**kwargs)
+
+
+def _mix(table: Mapping[str, Any], where: str) -> dict[str, Any]:
+    """``train_corruption_mix`` (at least two distinct corruption tables) and the widest ranges as
+    ``train_corruption``; refused beside an explicit ``train_corruption``."""
+    value, key = table["train_corruption_mix"], f"{where}.train_corruption_mix"
+    if "train_corruption" in table:
+        raise InputError(f"{key}: give either train_corruption (one corruption) or train_corruption_mix (a mixed "
+                         "training set), not both")
+    if not isinstance(value, list) or len(value) < 2:
+        raise InputError(f"{key} = {value!r}: must be a list of at least two corruption tables, e.g. "
+                         "[{sonar = 0.05, rotation_deg = 9.0, translation = 0.05}, {sonar = 0.15, rotation_deg = 18.0, translation = 0.1}]")
+    mix = tuple(_sub(Corruption, c, f"{key}[{i}]") for i, c in enumerate(value))
+    if len(set(mix)) != len(mix):
+        raise InputError(f"{key}: lists a corruption twice; list each once")
+    widest = Corruption(*(max(getattr(c, f.name) for c in mix) for f in fields(Corruption)))
+    return {"train_corruption_mix": mix, "train_corruption": widest}
 
 
 def _rooms(value: Any, where: str) -> str | tuple[str, ...]:
