@@ -25,6 +25,8 @@ from gslbench.datasets.errors import InputError
 from gslbench.datasets.safe_io import write_text
 
 from gslbench.benchmark.harness.results_reader import read_results
+
+from gslbench.benchmark.report.training_failure import mark_training_failures
 from gslbench.benchmark.report import result_tables as rt
 from gslbench.benchmark.report.regimes import knows_floor_plan
 
@@ -55,7 +57,7 @@ def _seeds(row: dict) -> str:
 
 def _ranked(folder: Path) -> list[dict]:
     """The folder's variants, most accurate first (ties: fewer connections, then label)."""
-    table = rt.by_method({folder.name: read_results(folder)})
+    table = rt.by_method({folder.name: mark_training_failures(read_results(folder))})
     table = table[table["accuracy_pct"].notna()]
     rows = table.to_dict("records")
     rows.sort(key=lambda r: (-r["accuracy_pct"], math.inf if pd.isna(r["connections"]) else r["connections"],

@@ -32,6 +32,8 @@ from tabulate import tabulate
 from gslbench.datasets.errors import InputError
 
 from gslbench.benchmark.harness.results_reader import read_results
+
+from gslbench.benchmark.report.training_failure import mark_training_failures
 from gslbench.benchmark.report import result_tables as rt
 from gslbench.benchmark.report.paired import p_text
 from gslbench.benchmark.report.result_tables import accuracy, group_table, tex_escape, text_cell
@@ -147,7 +149,7 @@ def table_command(dirs: Sequence[Path], by: str = "method", fmt: str = "md", var
     names = [str(d) for d in dirs]
     if len(set(names)) != len(names):
         raise InputError(f"table: {names}: a folder is named twice; give each once")
-    frames = {name: read_results(Path(name)) for name in names}
+    frames = {name: mark_training_failures(read_results(Path(name))) for name in names}
     frame = frames_table(frames, by, variants)
     if frame.empty:
         raise InputError(f"table: no successful {'rows with stored labels' if by == 'room' else 'rows'} in "

@@ -35,6 +35,7 @@ from gslbench.methods.base import load_method, method_parameters
 from gslbench.benchmark.harness.db_guard import check_typed_columns, database_errors, inspect_database
 from gslbench.benchmark.harness.row_check import check_rows
 from gslbench.benchmark.harness.schema import RUN_COLUMNS, result_columns
+from gslbench.benchmark.report.training_failure import mark_training_failures
 
 #: robustness axis -> the ``results`` column holding its test value (the axes' registry)
 AXIS_COLUMNS: dict[str, str] = {name: axis.column for name, axis in AXES.items()}
@@ -168,6 +169,7 @@ def load_committed(results_dir: Path, config_dir: Path | None = None) -> ReportD
     runs = runs_from_report(results_dir / "report.md", _config_json(results_dir, config_dir))
     results = results.sort_values(["method", "params", "seed", "condition", "cell_key"], kind="stable")
     _fill_axis_defaults(results)
+    results = mark_training_failures(results)
     return ReportData(results_dir=results_dir, results=results.reset_index(drop=True), runs=runs,
                       config=json.loads(runs["config_json"].iloc[-1]))
 
@@ -209,6 +211,7 @@ def load_report_data(results_dir: Path, config_dir: Path | None = None) -> Repor
             results[column] = None
     results = results.sort_values(["method", "params", "seed", "condition", "cell_key"], kind="stable")
     _fill_axis_defaults(results)
+    results = mark_training_failures(results)
     config: dict[str, Any] = {}
     if len(runs) and isinstance(runs["config_json"].iloc[-1], str):
         try:

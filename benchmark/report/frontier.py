@@ -22,6 +22,8 @@ import pandas as pd
 from sklearn.metrics import roc_auc_score
 
 from gslbench.benchmark.harness.results_reader import read_results
+
+from gslbench.benchmark.report.training_failure import mark_training_failures
 from gslbench.benchmark.harness.store import CSV_NAME, DB_NAME
 from gslbench.benchmark.report.data import mean_ci
 from gslbench.benchmark.report.open_set import OPERATING_ACCEPTANCE, at_acceptance, at_threshold, seed_arrays
@@ -54,7 +56,7 @@ def _load(folder: Path) -> pd.DataFrame | None:
     """The ok rows of a result folder (its results.sqlite, else results.csv), or ``None`` if it has none."""
     if not any((folder / name).is_file() for name in (DB_NAME, CSV_NAME)):
         return None
-    frame = read_results(folder)
+    frame = mark_training_failures(read_results(folder))
     return frame[frame["status"] == "ok"]
 
 

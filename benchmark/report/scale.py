@@ -7,7 +7,10 @@ rows (condition ``test``, status ok):
 
 * accuracy vs N: mean ± 95 % CI over seeds, or with one seed the Wilson interval over the test
   sets; the N at which the accuracy first falls below 90 % (and, between the two measured N
-  around the crossing, the N where the straight line in log N crosses 90 %);
+  around the crossing, the N where the straight line in log N crosses 90 %). A cell whose model
+  did not train (:mod:`gslbench.benchmark.report.training_failure`: accuracy within 5 points of
+  chance) is shown as a training failure, left out of the accuracies, the curve and the crossing,
+  and marked with an x in the figure;
 * cost vs N on log-log axes, each with its fitted exponent b of cost ≈ a · N^b (the
   least-squares slope of log cost against log N over every row): fit time (``train_s``),
   per-set predict time with preprocessing (``prepare_ms_per_set`` + 1000 · ``predict_s`` /
@@ -29,6 +32,7 @@ from gslbench.benchmark.report import data as rd
 
 from gslbench.benchmark.report.context import ReportContext
 from gslbench.benchmark.report.figures import _figure, _save, _styled
+from gslbench.benchmark.report.training_failure import NEAR_CHANCE_POINTS, failure_text, marked_failures
 
 #: the accuracy whose crossing the section reports
 THRESHOLD = 0.90
@@ -40,8 +44,10 @@ COSTS = (("fit_s", "fit time", "s"), ("predict_ms", "predict time per set (prepr
 
 
 def scale_rows(ctx: ReportContext) -> pd.DataFrame:
-    """The main-result rows with N and the cost columns of :data:`COSTS`."""
-    t = ctx.data.ok_test.copy()
+    """The main-result rows with N, the cost columns of :data:`COSTS` and ``training_failure``
+    (the rows :func:`~gslbench.benchmark.report.training_failure.mark_training_failures` marked)."""
+    failed = marked_failures(ctx.data.results)
+    t = pd.concat([ctx.data.ok_test.assign(training_failure=False), failed.assign(training_failure=True)])
     t["n"] = [len(json.loads(r)) if isinstance(r, str) else np.nan for r in t["rooms"]]
     t["fit_s"] = t["train_s"].astype(float)
     n_test = t["n_test"].astype(float).where(t["n_test"].astype(float) > 0)
@@ -91,10 +97,27 @@ def _groups(rows: pd.DataFrame, ctx: ReportContext) -> list[tuple[str, pd.DataFr
     return [(variant, rows[(rows["method"] == method) & (rows["variant"] == variant)]) for method, variant in keys]
 
 
+def _accuracy_cell(g: pd.DataFrame, n: int) -> str:
+    """One table cell: the accuracy at N = n, or the training failure its cells were."""
+    at = g[g["n"] == n]
+    if at.empty:
+        return "–"
+    failed, trained = at[at["training_failure"]], at[~at["training_failure"]]
+    if trained.empty:
+        return failure_text(float(failed["accuracy"].mean()), n)
+    note = f" ({len(failed)} of {len(at)} seeds: training failure)" if len(failed) else ""
+    return accuracy_text(trained) + note
+
+
+def _curve(g: pd.DataFrame) -> pd.Series:
+    """Mean accuracy per N over the cells that trained (index N, ascending)."""
+    return g[~g["training_failure"]].groupby("n")["accuracy"].mean().sort_index()
+
+
 def _accuracy_table(groups: list[tuple[str, pd.DataFrame]], ns: list[int]) -> str:
     table = pd.DataFrame(
-        [[variant, *[accuracy_text(g[g["n"] == n]) if (g["n"] == n).any() else "–" for n in ns],
-          crossing(g.groupby("n")["accuracy"].mean().sort_index())] for variant, g in groups],
+        [[variant, *[_accuracy_cell(g, n) for n in ns], crossing(_curve(g)) if len(_curve(g)) else "every cell failed to train"]
+         for variant, g in groups],
         columns=["Variant", *[f"N = {n}" for n in ns], "Falls below 90 % at"])
     return table.to_markdown(index=False)
 
@@ -117,8 +140,12 @@ def scale_figure(path: Path, groups: list[tuple[str, pd.DataFrame]], colors: dic
     axes = fig.subplots(2, 3).ravel()
     for variant, g in groups:
         color = colors.get(g["method"].iloc[0])
-        acc = g.groupby("n")["accuracy"].mean() * 100
+        acc = _curve(g) * 100
         axes[0].plot(acc.index, acc.values, marker="o", color=color, label=variant)
+        failed = g[g["training_failure"]]
+        if len(failed):
+            axes[0].scatter(failed["n"], failed["accuracy"] * 100, marker="x", s=60, color=color,
+                            label=f"{variant}: training failure")
         for ax, (column, _label, _unit) in zip(axes[1:], COSTS):
             means = g.groupby("n")[column].mean()
             means = means[means > 0]
@@ -163,10 +190,15 @@ def scale(ctx: ReportContext) -> str | None:
     seeds = rows["seed"].nunique()
     interval = ("mean ± 95 % CI over seeds" if seeds > 1 else
                 "one seed: accuracy [Wilson 95 % interval over the test sets]")
+    n_failed = int(rows["training_failure"].sum())
+    failures = (f" {n_failed} cell(s) did not train: a **training failure** is a cell whose test accuracy is less than "
+                f"{NEAR_CHANCE_POINTS:g} points above chance (1 / N; `benchmark/report/training_failure.py`); it is shown "
+                "as such, never as an accuracy, and is left out of the curve and the crossing (an x in the figure)."
+                if n_failed else "")
     return "\n\n".join([
         "## Scale",
         f"Accuracy % vs the number of rooms N trained on ({interval}); the last column is the first measured N at "
-        "which the mean accuracy is below 90 %.",
+        "which the mean accuracy is below 90 %." + failures,
         _accuracy_table(groups, ns),
         figure,
         "Cost vs N, means over seeds, and the fitted exponent b of cost ≈ a · N^b (least-squares slope in log-log "
