@@ -60,6 +60,14 @@ def _conditions(t: pd.DataFrame) -> list[tuple[str, str]]:
     return sorted({(d, f) for d, f in zip(t["doors"], t["test_furniture"])}, key=lambda c: (c[0] != "closed", c[1] != "none", c))
 
 
+def _doors_label(t: pd.DataFrame) -> pd.DataFrame:
+    """``doors`` as the training setting, and ``training→test`` where the test sets had the other (``test_doors``)."""
+    if "test_doors" not in t.columns:
+        return t
+    other = t["test_doors"].notna() & (t["test_doors"] != t["doors"])
+    return t.assign(doors=t["doors"].where(~other, t["doors"] + "→" + t["test_doors"].fillna("")))
+
+
 def _building_facts(ctx: ReportContext, names: list[str]) -> tuple[str, dict, object]:
     """The facts table; also the loaded buildings by name and the source (or an explanation)."""
     from gslbench.datasets.buildings.lookalikes import lookalike_groups, lookalike_pairs
@@ -90,7 +98,7 @@ def buildings(ctx: ReportContext) -> str | None:
     if "building" not in r.columns or r["building"].isna().all():
         return None
     # the main rows, and the same models re-tested on furnished test sets
-    t = r[r["condition"].isin(["test", FURNISHED]) & (r["status"] == "ok") & r["building"].notna()]
+    t = _doors_label(r[r["condition"].isin(["test", FURNISHED]) & (r["status"] == "ok") & r["building"].notna()])
     names = sorted(set(t["building"]))
     conditions = _conditions(t)
     facts, loaded, source = _building_facts(ctx, [n for n in names if "+" not in n])

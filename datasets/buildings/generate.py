@@ -3,6 +3,8 @@
 Streams are keyed exactly as for the polygon rooms (``(seed, split, class index, set index)``,
 :func:`gslbench.datasets.simulator.corruption.stream_keys`), so ``doors = "open"`` and
 ``"closed"`` give the same trajectories (paired draws: only what the sonar sees differs).
+The test sets use ``test_doors`` (default: ``doors``) and the test furniture of
+:func:`gslbench.datasets.buildings.furnish.furnished_building`; neither changes a training set.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 from typing import Iterator, Sequence
 
 from gslbench.datasets.buildings.building import Building, BuildingRoom
+from gslbench.datasets.buildings.furnish import furnished_building
 from gslbench.datasets.buildings.simulate import BuildingRoomModel, open_walls
 from gslbench.datasets.buildings.spec import BuildingsSpec
 from gslbench.datasets.dataset import Dataset
@@ -30,32 +33,41 @@ def simulate_building_sets(
 ) -> Iterator[tuple[str, int, SimulatedRun]]:
     """Yield ``(split, class index, SimulatedRun)`` for every set of the spec, in dataset order.
 
-    ``furnish``: the splits simulated with ``furnished.png``'s furniture (default: the test split
-    when ``spec.test_furniture == "drawn"``; the ``logs`` source furnishes its training sets too).
+    ``furnish``: the splits simulated with the test furniture (default: the test split unless
+    ``spec.test_furniture == "none"``; the ``logs`` source furnishes its training sets too, with
+    ``furnished.png``'s furniture). Each split sees the doors of :meth:`BuildingsSpec.doors_of`.
     """
     buildings = spec.load() if buildings is None else buildings
     sim = spec.simulation
     radius, max_range = sim.exploration.robot_radius_m, sim.sonar.max_range
     rooms = classes(buildings)
-    models: dict[tuple[int, bool], BuildingRoomModel] = {}
+    models: dict[tuple[int, bool, str], BuildingRoomModel] = {}
     open_geometry: dict[tuple[str, bool], RoomGeometry] = {}  # the walls of doors = "open", per building
+    furnished_buildings: dict[str, Building] = {}
     for split in splits:
         if split not in SPLIT_IDS:
             raise InputError(f"split {split!r}: must be one of {', '.join(SPLIT_IDS)}")
         per_room = sim.train_per_room if split == "train" else sim.test_per_room
         corruption = sim.train_corruption if split == "train" else sim.test_corruption
-        furnished = split in furnish if furnish is not None else (split == "test" and spec.test_furniture == "drawn")
+        furnished = split in furnish if furnish is not None else (split == "test" and spec.test_furniture != "none")
+        doors = spec.doors_of(split)
         for c, (building, room) in enumerate(rooms):
             if per_room == 0:
                 continue
-            if (c, furnished) not in models:
+            if (c, furnished, doors) not in models:
+                if furnished:
+                    if building.name not in furnished_buildings:
+                        furnished_buildings[building.name] = furnished_building(
+                            building, "drawn" if spec.test_furniture == "none" else spec.test_furniture, sim.seed, radius,
+                            sim.test_furniture_shift_m, sim.test_furniture_remove)
+                    building = furnished_buildings[building.name]
                 walls = None
-                if spec.doors == "open":
+                if doors == "open":
                     if (building.name, furnished) not in open_geometry:
                         open_geometry[(building.name, furnished)] = open_walls(building, furnished)
                     walls = open_geometry[(building.name, furnished)]
-                models[(c, furnished)] = BuildingRoomModel(building, room, radius, spec.doors, furnished, max_range, walls)
-            model = models[(c, furnished)]
+                models[(c, furnished, doors)] = BuildingRoomModel(building, room, radius, doors, furnished, max_range, walls)
+            model = models[(c, furnished, doors)]
             for k in range(per_room):
                 yield split, c, simulate_run(model, stream_keys(sim.seed, SPLIT_IDS[split], c, k), corruption, sim)
 

@@ -9,9 +9,10 @@ dead-reckoned mapping (§2.2). Only the geometry comes from pixels (:mod:`.raste
 * ``doors = "open"``: the sonar sees every non-free pixel of the occupancy map (ROS
   semantics: occupied or unknown) within ``max_range`` of the room, so it looks through
   doorways into the neighbouring rooms; the robot still explores only its own room;
-* ``furnished = True`` (test sets of ``test_furniture = "drawn"``): the furniture of
-  ``furnished.png`` (its non-floor pixels, :data:`~.building.NEAR_WHITE`) is added to the walls
-  the sonar sees and removed from the floor the robot may use.
+* ``furnished = True`` (test sets of ``test_furniture = "drawn"`` or ``"generated"``): the
+  furniture of :attr:`~.building.Building.furnished` (the non-floor pixels of ``furnished.png``,
+  :data:`~.building.NEAR_WHITE`, or the building's furniture as :mod:`.furnish` moved, removed
+  or generated it) is added to the walls the sonar sees and removed from the floor the robot may use.
 
 Solid specks smaller than :data:`~.building.SPECK_AREA_M2` are ignored throughout.
 """
@@ -74,7 +75,7 @@ class BuildingRoomModel:
         Robot radius in metres.
     doors : {"closed", "open"}
     furnished : bool
-        Use ``furnished.png``'s furniture (module docstring).
+        Use the building's furniture, :attr:`~.building.Building.furnished` (module docstring).
     max_range : float
         Sonar range: how far around the room the open-door geometry reaches.
     open_geometry : RoomGeometry, optional

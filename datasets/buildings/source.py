@@ -7,9 +7,16 @@
 * ``per_building = true`` (default): one classification per building, whose classes are its
   rooms ``building/room-NN``; ``false`` pools every selected building into one;
 * ``doors = "closed" | "open"``, or a list of both (one dataset per value);
-* ``test_furniture = "none" | "drawn"``, or a list of both (one dataset each; training never sees
-  the furniture either way); the robustness axis ``furniture_drawn = [1]`` instead re-tests each
-  trained model on furnished test sets (one training for both);
+* ``test_doors = "closed" | "open"`` (default: ``doors``), or a list of both: the test sets'
+  doors, the training sets keep ``doors`` (one dataset per pair of values: trained with doors
+  closed, tested open, and the reverse);
+* ``test_furniture = "none" | "drawn" | "generated"``, or a list (one dataset each; training
+  never sees the furniture either way; ``"generated"``: :mod:`.furnish`'s furniture against the
+  walls, for maps without ``furnished.png``); the robustness axis ``furniture_drawn = [1]``
+  instead re-tests each trained model on furnished test sets (one training for both);
+* ``test_furniture_shift_m``, ``test_furniture_remove``: the test furniture moved and removed
+  (:mod:`.furnish`; refused with ``test_furniture = "none"``), also the robustness axes
+  ``furniture_shift_m`` and ``furniture_remove``;
 * ``min_room_area_m2``, ``problem_space_m`` (:mod:`.building`), and the room simulator's
   keys: ``train_per_room``, ``test_per_room``, ``train_corruption``, ``test_corruption``,
   ``start_heading_error_deg``, ``sonar``, ``exploration``.
@@ -28,7 +35,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 import numpy as np
 
 from gslbench.datasets.buildings.building import building_folders
-from gslbench.datasets.buildings.spec import BUILDING_KEYS, DOORS, SIMULATION_KEYS, TEST_FURNITURE, BuildingsSpec
+from gslbench.datasets.buildings.spec import BUILDING_KEYS, DOORS, FURNITURE_KEYS, SIMULATION_KEYS, TEST_FURNITURE, BuildingsSpec
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.simulator.spec import SONAR_FAULTS
@@ -39,7 +46,9 @@ if TYPE_CHECKING:
 
 #: robustness axes of this source (corruption axes change the test corruption)
 CORRUPTION = ("sonar", "rotation_deg", "translation")
-AXES = (*CORRUPTION, "start_heading_error_deg", "furniture_drawn", *SONAR_FAULTS)
+#: the furniture axes that set a simulation field of the test sets
+FURNITURE_AXES = {"furniture_shift_m": "test_furniture_shift_m", "furniture_remove": "test_furniture_remove"}
+AXES = (*CORRUPTION, "start_heading_error_deg", "furniture_drawn", *FURNITURE_AXES, *SONAR_FAULTS)
 
 _keys: dict[str, str] = {}
 #: (folder, select, min area, problem space) -> rooms, widest diagonal (m), building names
@@ -59,13 +68,15 @@ class BuildingsSource(DataSource):
         The door settings of the configured source (one dataset each).
     furniture : tuple of str
         Its test furniture settings (one dataset each).
+    test_doors : tuple of str or None
+        Its test door settings (one dataset each with every door setting; None: the same as ``doors``).
     """
 
     name: ClassVar[str] = "buildings"
     keys: ClassVar[tuple[str, ...]] = (*BUILDING_KEYS, "per_building", *[k for k in SIMULATION_KEYS if k != "seed"])
     axes: ClassVar[tuple[str, ...]] = AXES
     columns: ClassVar[dict[str, str]] = {
-        "building": "TEXT", "doors": "TEXT", "test_furniture": "TEXT",
+        "building": "TEXT", "doors": "TEXT", "test_doors": "TEXT", "test_furniture": "TEXT",
         "train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL",
     }
     class_noun: ClassVar[str] = "room"
@@ -75,6 +86,7 @@ class BuildingsSource(DataSource):
     per_building: bool = True
     doors: tuple[str, ...] = ("closed",)
     furniture: tuple[str, ...] = ("none",)
+    test_doors: tuple[str | None, ...] = (None,)
 
     # ------------------------------------------------------------------ config
     @classmethod
@@ -99,19 +111,28 @@ class BuildingsSource(DataSource):
         if not doors_list or len(set(map(str, doors_list))) != len(doors_list) or any(d not in DOORS for d in doors_list):
             raise InputError(f"{where}.doors = {doors!r}: must be \"closed\", \"open\" or a list of both")
         table["doors"] = doors_list[0]
+        test_doors = table.pop("test_doors", None)
+        test_doors_list = [None] if test_doors is None else test_doors if isinstance(test_doors, list) else [test_doors]
+        if not test_doors_list or len(set(map(str, test_doors_list))) != len(test_doors_list) or any(
+            d is not None and d not in DOORS for d in test_doors_list
+        ):
+            raise InputError(f"{where}.test_doors = {test_doors!r}: must be \"closed\", \"open\" or a list of both")
         furniture = table.get("test_furniture", "none")
         furniture_list = furniture if isinstance(furniture, list) else [furniture]
         if not furniture_list or len(set(map(str, furniture_list))) != len(furniture_list) or any(
             f not in TEST_FURNITURE for f in furniture_list
         ):
-            raise InputError(f"{where}.test_furniture = {furniture!r}: must be \"none\", \"drawn\" or a list of both")
-        table["test_furniture"] = furniture_list[0]
-        spec = BuildingsSpec.from_mapping(table, where)
+            raise InputError(f"{where}.test_furniture = {furniture!r}: must be one of "
+                             f"{', '.join(repr(f) for f in TEST_FURNITURE)} or a list of them")
+        # every listed test furniture is validated: a furniture change must fit each
+        for f in furniture_list[1:]:
+            BuildingsSpec.from_mapping({**table, "test_furniture": f}, where)
+        spec = BuildingsSpec.from_mapping({**table, **({"test_doors": test_doors_list[0]} if test_doors_list[0] else {})}, where)
         try:
             building_folders(spec.buildings, spec.select)
         except InputError as exc:
             raise InputError(f"{where}.{exc}") from None
-        return cls(spec, per_building, tuple(doors_list), tuple(furniture_list))
+        return cls(spec, per_building, tuple(doors_list), tuple(furniture_list), tuple(test_doors_list))
 
     @property
     def seed(self) -> int:
@@ -123,22 +144,27 @@ class BuildingsSource(DataSource):
         return dataclasses.replace(self, spec=self.spec.replace(simulation=self.spec.simulation.replace(seed=seed)))
 
     def parts(self) -> list["BuildingsSource"]:
-        """One source per dataset: per door setting and test furniture, and per building when ``per_building``."""
+        """One source per dataset: per door setting, test door setting and test furniture, and per
+        building when ``per_building``."""
         names = [p.name for p in building_folders(self.spec.buildings, self.spec.select)]
         groups = [(n,) for n in names] if self.per_building else [tuple(names)]
         return [
-            dataclasses.replace(self, spec=self.spec.replace(select=group, doors=doors, test_furniture=furniture),
-                                doors=(doors,), furniture=(furniture,))
-            for doors in self.doors for furniture in self.furniture for group in groups
+            dataclasses.replace(self, spec=self.spec.replace(select=group, doors=doors, test_furniture=furniture,
+                                                             test_doors=None if test in (None, doors) else test),
+                                doors=(doors,), furniture=(furniture,), test_doors=(test,))
+            for doors in self.doors for test in self.test_doors for furniture in self.furniture for group in groups
         ]
 
     def to_dict(self) -> dict[str, Any]:
         """The ``[dataset]`` keys (seed left out)."""
-        sim = {k: v for k, v in self.spec.simulation.to_dict().items() if k in SIMULATION_KEYS and k != "seed"}
+        sim = {k: v for k, v in self.spec.simulation.to_dict().items()
+               if k in SIMULATION_KEYS and k != "seed" and not (k in FURNITURE_KEYS and v == 0)}
         return {
             "buildings": self.spec.buildings, "select": list(self.spec.select), "per_building": self.per_building,
             "doors": list(self.doors) if len(self.doors) > 1 else self.doors[0],
             "test_furniture": list(self.furniture) if len(self.furniture) > 1 else self.furniture[0],
+            **({"test_doors": list(self.test_doors) if len(self.test_doors) > 1 else self.test_doors[0]}
+               if self.test_doors != (None,) else {}),
             "min_room_area_m2": self.spec.min_room_area_m2, "problem_space_m": list(self.spec.problem_space_m), **sim,
             **({"map": self.spec.map} if self.spec.map is not None else {}),
             **({"rooms_from": self.spec.rooms_from, "segmentation": self.spec.segmentation}
@@ -184,26 +210,36 @@ class BuildingsSource(DataSource):
         sonar = dataclasses.replace(sim.sonar, **{a: v for a, v in changes.items() if a in SONAR_FAULTS})
         heading = changes.get("start_heading_error_deg", sim.start_heading_error_deg)
         furniture = self.spec.test_furniture
+        moved = {field: changes.get(axis, getattr(sim, field)) for axis, field in FURNITURE_AXES.items()}
         if "furniture_drawn" in changes:
             furniture = "drawn" if changes["furniture_drawn"] >= 0.5 else "none"
+            if furniture == "none":  # no furniture left to move
+                moved = dict.fromkeys(moved, 0.0)
+        if furniture == "none" and any(changes.get(axis, 0) != 0 for axis in FURNITURE_AXES):
+            axis = next(a for a in FURNITURE_AXES if changes.get(a, 0) != 0)
+            raise InputError(f"[robustness] {axis}: moves or removes test furniture, but [dataset] test_furniture = \"none\"; "
+                             "set test_furniture = \"drawn\" (furnished.png) or \"generated\", or remove the axis")
         test_only = self.spec.replace(
             test_furniture=furniture,
-            simulation=sim.replace(train_per_room=0, test_corruption=corruption, sonar=sonar, start_heading_error_deg=heading),
+            simulation=sim.replace(train_per_room=0, test_corruption=corruption, sonar=sonar, start_heading_error_deg=heading,
+                                   **moved),
         )
         if test_only == self.spec.replace(simulation=sim.replace(train_per_room=0)):
             return self
         return dataclasses.replace(self, spec=test_only)
 
     def row_values(self) -> dict[str, Any]:
-        """Building(s), doors, test furniture, corruption and the other axes' values."""
+        """Building(s), doors (training and test), test furniture, corruption and the other axes' values."""
         sim = self.spec.simulation
         train, test = sim.train_corruption, sim.test_corruption
         return {
-            "building": "+".join(self.spec.select), "doors": self.spec.doors, "test_furniture": self.spec.test_furniture,
+            "building": "+".join(self.spec.select), "doors": self.spec.doors, "test_doors": self.spec.doors_of("test"),
+            "test_furniture": self.spec.test_furniture,
             "train_sonar": train.sonar, "train_rotation_deg": train.rotation_deg, "train_translation": train.translation,
             "test_sonar": test.sonar, "test_rotation_deg": test.rotation_deg, "test_translation": test.translation,
             "start_heading_error_deg": sim.start_heading_error_deg,
             "furniture_drawn": 1.0 if self.spec.test_furniture == "drawn" else 0.0,
+            "test_furniture_shift_m": sim.test_furniture_shift_m, "test_furniture_remove": sim.test_furniture_remove,
             "test_dropout_rate": sim.sonar.dropout_rate, "test_false_echo_rate": sim.sonar.false_echo_rate,
         }
 
@@ -228,9 +264,10 @@ class BuildingsSource(DataSource):
         def vals(name: str) -> str:
             return " / ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in values.get(name, [])) or "n/a"
 
+        tested = f" (test sets: doors {vals('test_doors')})" if "test_doors" in table else ""
         return (f"The main result (condition `test`): rooms of real buildings, trained at C_s = {vals('train_sonar')}, "
                 f"C_r = {vals('train_rotation_deg')}°, C_t = {vals('train_translation')}, tested at C_s = {vals('test_sonar')}, "
-                f"C_r = {vals('test_rotation_deg')}°, C_t = {vals('test_translation')} ({sizes}); doors {vals('doors')}, "
+                f"C_r = {vals('test_rotation_deg')}°, C_t = {vals('test_translation')} ({sizes}); doors {vals('doors')}{tested}, "
                 f"test furniture {vals('test_furniture')}. Each building, door setting and test furniture is its own dataset: "
                 "the headline and the summary pool them (their \"seeds\" count datasets, their CIs spread over "
                 "buildings and conditions); the per-building accuracies are in the buildings section.")

@@ -23,15 +23,17 @@ from gslbench.datasets.simulator.spec import DatasetSpec
 
 #: what the sonar sees (gslbench.datasets.buildings.simulate)
 DOORS = ("closed", "open")
-TEST_FURNITURE = ("none", "drawn")
+TEST_FURNITURE = ("none", "drawn", "generated")
 #: [dataset] keys of this spec; the simulation keys go to DatasetSpec
-BUILDING_KEYS = ("buildings", "select", "doors", "test_furniture", "min_room_area_m2", "problem_space_m",
+BUILDING_KEYS = ("buildings", "select", "doors", "test_doors", "test_furniture", "min_room_area_m2", "problem_space_m",
                  "map", "rooms_from", "segmentation")
+#: the room simulator's furniture axes: they move or remove the test sets' furniture (gslbench.datasets.buildings.furnish)
+FURNITURE_KEYS = ("test_furniture_shift_m", "test_furniture_remove")
 #: where the rooms come from: the folder's hand-drawn rooms.png, or an automatic segmentation (issue 24)
 ROOMS_FROM = ("rooms.png", "segmentation")
 SIMULATION_KEYS = (
     "train_per_room", "test_per_room", "train_corruption", "test_corruption", "start_heading_error_deg",
-    "sonar", "exploration", "seed", "sensor", "laser",
+    "sonar", "exploration", "seed", "sensor", "laser", *FURNITURE_KEYS,
 )
 
 
@@ -48,9 +50,12 @@ class BuildingsSpec:
     doors : {"closed", "open"}
         Closed: the sonar sees the room outlines of ``rooms.png``; open: the occupancy map,
         through doorways (:mod:`gslbench.datasets.buildings.simulate`).
-    test_furniture : {"none", "drawn"}
+    test_furniture : {"none", "drawn", "generated"}
         ``"drawn"``: test sets are simulated with ``furnished.png``'s furniture, training sets
-        never see it (the paper's §5.3 question on real furniture).
+        never see it (the paper's §5.3 question on real furniture); ``"generated"``: with
+        furniture placed against the walls of each room by a seeded rule, for maps without
+        ``furnished.png`` (:mod:`gslbench.datasets.buildings.furnish`). The simulation's
+        ``test_furniture_shift_m`` and ``test_furniture_remove`` move and remove it.
     min_room_area_m2 : float
         Smaller near-white regions are not rooms.
     problem_space_m : tuple of float
@@ -64,6 +69,8 @@ class BuildingsSpec:
         occupancy map (method ``segmentation``, reference defaults), not from ``rooms.png``.
     segmentation : str
         The segmentation method (:data:`gslbench.datasets.buildings.segment.METHODS`).
+    test_doors : {"closed", "open"} or None
+        What the sonar sees in the test sets (None: :attr:`doors`, which the training sets use).
     """
 
     buildings: str
@@ -76,12 +83,19 @@ class BuildingsSpec:
     map: str | None = None
     rooms_from: str = "rooms.png"
     segmentation: str = "morphological"
+    test_doors: str | None = None
+
+    def doors_of(self, split: str) -> str:
+        """The door setting of a split's sets: :attr:`test_doors` for the test split when set, else :attr:`doors`."""
+        return self.test_doors if split == "test" and self.test_doors is not None else self.doors
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-able data; the folder path is left out (buildings enter :meth:`key` by content)."""
         sim = self.simulation.to_dict()
-        for unused in ("rooms", "test_furniture_shift_m", "test_furniture_remove"):
-            sim.pop(unused)
+        sim.pop("rooms")
+        for name in FURNITURE_KEYS:  # at 0 (no change) left out, so the data keys of existing configs do not change
+            if sim[name] == 0:
+                sim.pop(name)
         out = {
             "source": "buildings", "select": list(self.select), "doors": self.doors, "test_furniture": self.test_furniture,
             "min_room_area_m2": self.min_room_area_m2, "problem_space_m": list(self.problem_space_m), "simulation": sim,
@@ -89,6 +103,8 @@ class BuildingsSpec:
         # the keys of issue 24 only when set, so the data keys of existing configs do not change
         if self.map is not None:
             out["map"] = self.map
+        if self.test_doors is not None:
+            out["test_doors"] = self.test_doors
         if self.rooms_from != "rooms.png":
             out["rooms_from"] = self.rooms_from
             out["segmentation"] = self.segmentation
@@ -142,6 +158,7 @@ class BuildingsSpec:
         if not isinstance(select, list) or not all(isinstance(s, str) and s for s in select) or len(set(select)) != len(select):
             raise InputError(f"{where}.select = {select!r}: must be a list of distinct building folder names")
         doors = _one_of(table, "doors", DOORS, where)
+        test_doors = _one_of({"test_doors": doors, **table}, "test_doors", DOORS, where)
         furniture = _one_of(table, "test_furniture", TEST_FURNITURE, where)
         area = table.get("min_room_area_m2", MIN_ROOM_AREA_M2)
         if isinstance(area, bool) or not isinstance(area, (int, float)) or not 0 < area <= SPACE_WIDTH_M * SPACE_HEIGHT_M:
@@ -153,6 +170,10 @@ class BuildingsSpec:
         ):
             raise InputError(f"{where}.problem_space_m = {space!r}: must be [width, height] in metres, each in (0, 100]")
         simulation = DatasetSpec.from_mapping({k: v for k, v in table.items() if k in SIMULATION_KEYS}, where)
+        for name in FURNITURE_KEYS:
+            if furniture == "none" and getattr(simulation, name) != 0:
+                raise InputError(f"{where}.{name} = {table[name]!r}: moves or removes test furniture, but test_furniture = \"none\"; "
+                                 "set test_furniture = \"drawn\" (furnished.png) or \"generated\", or remove the key")
         map_name = table.get("map")
         if map_name is not None and not is_map_file_name(map_name):
             raise InputError(f"{where}.map = {map_name!r}: must be the file name of a map yaml in each building folder, e.g. \"map.yaml\"")
@@ -161,7 +182,7 @@ class BuildingsSpec:
 
         method = _one_of(table, "segmentation", METHODS, where)
         return cls(table["buildings"], tuple(select), doors, furniture, float(area), (float(space[0]), float(space[1])), simulation,
-                   map_name, rooms_from, method)
+                   map_name, rooms_from, method, None if test_doors == doors else test_doors)
 
 
 def _one_of(table: Mapping[str, Any], key: str, allowed: tuple[str, ...], where: str) -> str:
