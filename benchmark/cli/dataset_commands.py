@@ -14,7 +14,7 @@ from gslbench.datasets.characters import digitize, gross_shift
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.safe_io import atomic_write
-from gslbench.datasets.buildings.spec import BuildingsSpec
+from gslbench.datasets.buildings.spec import FURNITURE_KEYS, BuildingsSpec
 from gslbench.datasets.simulator.source import RoomsSource
 from gslbench.datasets.simulator.spec import DatasetSpec
 from gslbench.datasets.source import DataSource
@@ -122,7 +122,7 @@ def generate_command(config: Path | None, out: Path) -> int:
 
 
 def show_command(room: str, rooms: str = "builtin", config: Path | None = None, seed: int = 0, out: Path | None = None,
-                 buildings: str | None = None, doors: str | None = None) -> int:
+                 buildings: str | None = None, doors: str | None = None, furniture: str | None = None) -> int:
     """Draw a room, its trajectories, mapped points and character, without and with corruption.
 
     ``room`` may be ``BUILDING[:ROOM]`` (:func:`gslbench.benchmark.cli.show_building.parse_target`):
@@ -139,6 +139,11 @@ def show_command(room: str, rooms: str = "builtin", config: Path | None = None, 
         table["seed"] = seed
         if doors is not None:
             table["doors"] = doors
+        if furniture is not None:
+            table["test_furniture"] = furniture
+            if furniture == "none":  # nothing left to move
+                for key in FURNITURE_KEYS:
+                    table.pop(key, None)
         print(f"wrote {show_building_command(*target, table, out)}")
         return 0
 
@@ -156,7 +161,7 @@ def _buildings_table(config: Path | None) -> dict:
     if not isinstance(getattr(source, "spec", None), BuildingsSpec):
         raise InputError(f"{config}: [dataset] source = {source.name!r}; `gslbench show BUILDING` takes a buildings config")
     table = {k: v for k, v in source.to_dict().items() if k not in ("buildings", "select", "per_building")}
-    for key in ("doors", "test_furniture"):
+    for key in ("doors", "test_doors", "test_furniture"):
         if isinstance(table.get(key), list):
             table[key] = table[key][0]
     return table

@@ -2,7 +2,9 @@
 
 The room figure is the polygon rooms' figure (paper figures 1-4) on a building map: the walls
 the sonar sees, true and dead-reckoned trajectories, mapped points and the 29 x 29 character,
-without corruption and at the test corruption, from the same random streams.
+without corruption and at the test corruption, from the same random streams. Both draw the test
+sets' furniture when the spec has some (``test_furniture``, ``--furniture``:
+:func:`gslbench.datasets.buildings.furnish.furnished_building`).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from gslbench.datasets.buildings.building import Building, BuildingRoom
+from gslbench.datasets.buildings.furnish import furnished_building
 from gslbench.datasets.buildings.generate import classes
 from gslbench.datasets.buildings.maps import map_yamls
 from gslbench.datasets.buildings.simulate import BuildingRoomModel
@@ -34,14 +37,22 @@ def _pyplot():
     return plt
 
 
-def draw_building_figure(building: Building, out: Path | None) -> Path:
-    """The whole building with its rooms numbered; returns the PNG written (``BUILDING.png`` by default)."""
+def draw_building_figure(building: Building, out: Path | None, furniture: str = "none") -> Path:
+    """The whole building with its rooms numbered (and its test furniture, in black, unless
+    ``furniture`` is ``"none"``); returns the PNG written (``BUILDING.png`` by default)."""
     plt = _pyplot()
     h, w = building.map.shape
     fig, ax = plt.subplots(figsize=(min(16, 3 + w / 90), min(14, 2 + h / 90)))
     draw_building_map(ax, building)
+    if furniture != "none":
+        occ = building.map
+        x0, y0 = occ.origin
+        overlay = np.zeros((h, w, 4))
+        overlay[~building.furnished] = [0.0, 0.0, 0.0, 0.85]
+        ax.imshow(overlay, extent=(x0, x0 + w * occ.resolution, y0, y0 + h * occ.resolution), interpolation="nearest")
     ax.set_title(f"{building.name}: {len(building.rooms)} rooms"
-                 + (f", {len(building.left_out)} left out (red)" if building.left_out else ""))
+                 + (f", {len(building.left_out)} left out (red)" if building.left_out else "")
+                 + (f", test furniture {furniture} (black)" if furniture != "none" else ""))
     if building.left_out:
         notes = "\n".join(f"room {r.number}: {r.reason}" for r in building.left_out)
         ax.text(0.01, 0.01, notes, transform=ax.transAxes, fontsize=6, color="darkred", va="bottom", ha="left",
@@ -60,19 +71,20 @@ def draw_building_room_figure(spec: BuildingsSpec, building: Building, room: Bui
     plt = _pyplot()
     sim = spec.simulation
     index = next(i for i, (_, r) in enumerate(classes([building])) if r is room)
-    furnished = spec.test_furniture == "drawn"
-    model = BuildingRoomModel(building, room, sim.exploration.robot_radius_m, spec.doors, furnished, sim.sonar.max_range)
+    doors = spec.doors_of("test")
+    model = BuildingRoomModel(building, room, sim.exploration.robot_radius_m, doors, spec.test_furniture != "none",
+                              sim.sonar.max_range)
     keys = stream_keys(sim.seed, SPLIT_IDS["test"], index, 0)
     segs = model.geometry.segs
     x0, y0 = building.map.to_world(np.array([room.rows.stop]), np.array([room.cols.start - 1]))[0]
     x1, y1 = building.map.to_world(np.array([room.rows.start - 1]), np.array([room.cols.stop]))[0]
-    pad = 1.0 if spec.doors == "closed" else 3.0
+    pad = 1.0 if doors == "closed" else 3.0
     fig, axes = plt.subplots(2, 2, figsize=(11, 9.5), gridspec_kw={"width_ratios": [1.25, 1]})
     for row, (label, corruption) in enumerate([("no corruption", Corruption()), ("test corruption", sim.test_corruption)]):
         run = simulate_run(model, keys, corruption, sim)
         axes[row, 0].plot(segs[:, [0, 2]].T, segs[:, [1, 3]].T, color="black", lw=1.0, zorder=1)
         draw_run_panels(axes[row], run, label, corruption, (x0 - pad, x1 + pad), (y0 - pad, y1 + pad), legend=row == 0)
-    fig.suptitle(f"{room.name} ({room.size_m[0]:.1f} m x {room.size_m[1]:.1f} m, doors {spec.doors}, "
+    fig.suptitle(f"{room.name} ({room.size_m[0]:.1f} m x {room.size_m[1]:.1f} m, doors {doors}, "
                  f"test furniture {spec.test_furniture}, seed {sim.seed})")
     fig.tight_layout()
     path = Path(out) if out is not None else Path(f"{room.name.replace('/', '-')}.png")
@@ -110,12 +122,19 @@ def parse_target(target: str, buildings: str | None) -> tuple[Path, int | None] 
 def show_building_command(folder: Path, number: int | None, spec_table: dict, out: Path | None) -> Path:
     """Draw the building (no room number) or one room's runs; return the PNG written.
 
-    ``spec_table`` holds ``[dataset]`` keys of the buildings source (corruption, doors, seed, ...).
+    ``spec_table`` holds ``[dataset]`` keys of the buildings source (corruption, doors, seed,
+    test furniture, ...); the room's runs are test sets (``test_doors``, the test furniture).
     """
     spec = BuildingsSpec.from_mapping({**spec_table, "buildings": str(folder)})
     building = spec.load()[0]
+    if spec.test_furniture != "none":
+        sim = spec.simulation
+        building = furnished_building(building, spec.test_furniture, sim.seed, sim.exploration.robot_radius_m,
+                                      sim.test_furniture_shift_m, sim.test_furniture_remove)
+        if building.furnished is None:
+            raise InputError(f"{folder / 'furnished.png'}: missing; --furniture drawn needs it (or --furniture generated)")
     if number is None:
-        return draw_building_figure(building, out)
+        return draw_building_figure(building, out, spec.test_furniture)
     room = building.room(number)
     if room in building.left_out:
         raise InputError(f"{room.name}: left out ({room.reason}); choose a kept room, or change the threshold named")

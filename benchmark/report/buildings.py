@@ -7,7 +7,9 @@ the confusion matrix of the hardest building; a map of that building with its ro
 and the characters of its lookalike rooms; the source of the maps.
 
 The furnished columns are either datasets of their own (``test_furniture = "drawn"``) or the
-same trained models re-tested on furnished test sets (``[robustness] furniture_drawn = [1]``).
+same trained models re-tested on furnished test sets (``[robustness] furniture_drawn = [1]``);
+likewise the unfurnished columns of furnished datasets re-tested without furniture
+(``furniture_drawn = [0]``).
 
 Confidence intervals: over seeds (Student-t) when a condition has several seeds; with one seed,
 the Wilson score interval of the accuracy over that building's test sets (a binomial interval:
@@ -39,8 +41,9 @@ MAPS_SOURCE = (
 )
 
 
-#: the condition of the robustness axis furniture_drawn = 1
+#: the conditions of the robustness axis furniture_drawn = 1 and 0
 FURNISHED = "robustness:furniture_drawn=1"
+UNFURNISHED = "robustness:furniture_drawn=0"
 
 
 def accuracy_cell(g: pd.DataFrame) -> str:
@@ -97,8 +100,10 @@ def buildings(ctx: ReportContext) -> str | None:
     r = ctx.data.results
     if "building" not in r.columns or r["building"].isna().all():
         return None
-    # the main rows, and the same models re-tested on furnished test sets
-    t = _doors_label(r[r["condition"].isin(["test", FURNISHED]) & (r["status"] == "ok") & r["building"].notna()])
+    # the main rows, and the same models re-tested with the other test furniture (not when it is their own)
+    own = r[r["condition"] == "test"].drop_duplicates("cell_key").set_index("cell_key")["test_furniture"]
+    other = r["condition"].isin([FURNISHED, UNFURNISHED]) & (r["test_furniture"] != r["cell_key"].map(own))
+    t = _doors_label(r[((r["condition"] == "test") | other) & (r["status"] == "ok") & r["building"].notna()])
     names = sorted(set(t["building"]))
     conditions = _conditions(t)
     facts, loaded, source = _building_facts(ctx, [n for n in names if "+" not in n])

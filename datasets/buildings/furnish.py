@@ -13,7 +13,8 @@ of a copy of the building. The rules:
   :data:`AREA_PER_OBJECT_M2` of floor (rounded down), ``LENGTH_M`` along the wall by
   ``DEPTH_M`` deep (uniform in those ranges), one long side against a wall (at least
   :data:`AGAINST_WALL` of the pixels beyond it are wall: not free in the occupancy map and not a
-  door line). A rectangle lies on its room's floor, at least :data:`DOOR_CLEARANCE_M` from every
+  door line). A rectangle lies on its room's floor (the object is its floor pixels, at least
+  :data:`ON_FLOOR` of it: a scanned wall is rarely straight), at least :data:`DOOR_CLEARANCE_M` from every
   door line (a pixel of no room that the occupancy map calls free: the doorways of ``rooms.png``),
   :data:`~gslbench.datasets.simulator.furniture.MIN_GAP_M` clear of the other rectangles, and
   does not split the robot's free space (the pixels at the planner's clearance from the floor's
@@ -59,8 +60,10 @@ DEPTH_M = (0.4, 0.9)
 DOOR_CLEARANCE_M = 0.8
 #: fraction of the pixels beyond a generated rectangle's back side that must be wall
 AGAINST_WALL = 0.8
+#: fraction of a generated rectangle that must lie on its room's floor (the object is that part)
+ON_FLOOR = 0.75
 #: placements tried per generated rectangle before it is left out
-TRIES = 50
+TRIES = 100
 #: what a key is drawn for (:func:`furniture_key`)
 ARRANGE, GENERATE = 1, 2
 
@@ -166,7 +169,8 @@ def _room_rectangles(building: Building, room: BuildingRoom, radius: float, rng:
                 continue
             box = np.zeros_like(floor)
             box[np.ix_(rows, cols)] = True
-            if not floor[box].all() or near_door[box].any() or taken[box].any() or wall[back].mean() < AGAINST_WALL:
+            box &= floor
+            if box.sum() < ON_FLOOR * length * depth or near_door[box].any() or taken[box].any() or wall[back].mean() < AGAINST_WALL:
                 continue
             if _parts(floor & ~box & ~covered, clearance_px) != parts:
                 continue
