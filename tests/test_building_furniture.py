@@ -34,9 +34,10 @@ def _spec(folder: Path, **changes) -> BuildingsSpec:
 
 @pytest.fixture()
 def offices(tmp_path) -> Path:
-    """The two offices with three drawn pieces of furniture: a table and a cabinet in room 1, a desk in room 2."""
+    """The two offices with three drawn pieces of furniture (a table and a cabinet in room 1, a desk
+    in room 2) and the door line drawn in, as furnished.png often has it (an object outside every room)."""
     rooms, occ = two_offices()
-    furnished = occ.copy()
+    furnished = np.where(rooms < occ, rooms, occ)
     furnished[px(3.5) : px(4.5), px(1.0) : px(3.0)] = 211
     furnished[px(0.5) : px(1.0), px(4.0) : px(5.0)] = 211
     furnished[px(1.0) : px(1.6), px(8.0) : px(9.5)] = 211
@@ -95,30 +96,34 @@ def test_no_change_is_the_drawn_furniture_and_removing_all_is_none(offices):
     drawn = generate_buildings(_spec(offices, test_furniture="drawn"))
     still = generate_buildings(_spec(offices, test_furniture="drawn", test_furniture_shift_m=0, test_furniture_remove=0))
     assert np.array_equal(drawn.points, still.points) and np.array_equal(drawn.images, still.images)
-    gone = generate_buildings(_spec(offices, test_furniture="drawn", test_furniture_remove=1.0))
-    plain = generate_buildings(_spec(offices))
-    assert np.array_equal(gone.points, plain.points) and np.array_equal(gone.images, plain.images)
+    for doors in ("closed", "open"):  # open: the door line drawn in furnished.png is removed too
+        gone = generate_buildings(_spec(offices, doors=doors, test_furniture="drawn", test_furniture_remove=1.0))
+        plain = generate_buildings(_spec(offices, doors=doors))
+        assert np.array_equal(gone.points, plain.points) and np.array_equal(gone.images, plain.images)
     moved = generate_buildings(_spec(offices, test_furniture="drawn", test_furniture_shift_m=0.5))
-    assert np.array_equal(_split(moved, "train")[0], _split(plain, "train")[0])  # training never sees furniture
+    assert np.array_equal(_split(moved, "train")[0], _split(generate_buildings(_spec(offices)), "train")[0])  # training never sees furniture
     assert not np.array_equal(_split(moved, "test")[0], _split(drawn, "test")[0])
 
 
 def test_shifted_objects_move_and_stay_on_their_rooms_floor(offices):
     b = load_building(offices)
     objects = drawn_objects(b)
-    assert [(o.room, len(o.rows)) for o in objects] == [(1, 200), (2, 360), (1, 800)]
+    assert [(o.room, len(o.rows)) for o in objects] == [(1, 200), (2, 360), (0, 40), (1, 800)]
     moved = furnished_building(b, "drawn", 0, 0.25, shift_m=0.5)
     assert not np.array_equal(moved.furnished, b.furnished)
     again = furnished_building(b, "drawn", 0, 0.25, shift_m=0.5)
     assert np.array_equal(moved.furnished, again.furnished)  # seeded
     furniture = ~moved.furnished
     assert furniture.sum() == sum(len(o.rows) for o in objects)  # every object kept whole
-    assert np.all(b.labels[furniture] > 0)  # on a room's floor, never on a wall or door line
+    door = objects[2]
+    assert np.all(furniture[door.rows, door.cols])  # outside every room: never moved
+    furniture[door.rows, door.cols] = False
+    assert np.all(b.labels[furniture] > 0)  # the others on a room's floor, never on a wall or door line
     for o in drawn_objects(moved):
         assert np.all(b.labels[o.rows, o.cols] == o.room)
     half = ~furnished_building(b, "drawn", 0, 0.25, remove_p=0.5).furnished
     sizes = [len(o.rows) for o in objects]
-    assert half.sum() in {sum(s for s, k in zip(sizes, keep) if k) for keep in itertools.product((0, 1), repeat=3)}
+    assert half.sum() in {sum(s for s, k in zip(sizes, keep) if k) for keep in itertools.product((0, 1), repeat=4)}
     assert np.all(~b.furnished[half])  # removed, not moved
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from gslbench.datasets.buildings.building import Building, BuildingRoom
-from gslbench.datasets.buildings.furnish import furnished_building
+from gslbench.datasets.buildings.furnish import furnished_building, map_floor
 from gslbench.datasets.buildings.generate import classes
 from gslbench.datasets.buildings.maps import map_yamls
 from gslbench.datasets.buildings.simulate import BuildingRoomModel
@@ -48,7 +48,7 @@ def draw_building_figure(building: Building, out: Path | None, furniture: str = 
         occ = building.map
         x0, y0 = occ.origin
         overlay = np.zeros((h, w, 4))
-        overlay[~building.furnished] = [0.0, 0.0, 0.0, 0.85]
+        overlay[map_floor(building) & ~building.furnished] = [0.0, 0.0, 0.0, 0.85]
         ax.imshow(overlay, extent=(x0, x0 + w * occ.resolution, y0, y0 + h * occ.resolution), interpolation="nearest")
     ax.set_title(f"{building.name}: {len(building.rooms)} rooms"
                  + (f", {len(building.left_out)} left out (red)" if building.left_out else "")

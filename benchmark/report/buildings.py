@@ -60,7 +60,9 @@ def accuracy_cell(g: pd.DataFrame) -> str:
 
 
 def _conditions(t: pd.DataFrame) -> list[tuple[str, str]]:
-    return sorted({(d, f) for d, f in zip(t["doors"], t["test_furniture"])}, key=lambda c: (c[0] != "closed", c[1] != "none", c))
+    # by training doors (closed first), then the same doors in the test sets first, then no furniture first
+    return sorted({(d, f) for d, f in zip(t["doors"], t["test_furniture"])},
+                  key=lambda c: (not c[0].startswith("closed"), "→" in c[0], c[1] != "none", c))
 
 
 def _doors_label(t: pd.DataFrame) -> pd.DataFrame:

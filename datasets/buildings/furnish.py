@@ -29,7 +29,8 @@ of a copy of the building. The rules:
   the moved object lies on its own room's floor (so it stays in the building's free space) and
   :data:`~gslbench.datasets.simulator.furniture.MIN_GAP_M` clear of the other objects; else it is
   redrawn, up to :data:`~gslbench.datasets.simulator.furniture.TRIES` times, then the object stays
-  put. Objects are processed in labelling order (generated ones in room order). The furniture is
+  put. An object outside every room (room 0: in ``furnished.png`` mostly walls drawn a pixel
+  thicker than the map's, or door lines) is never moved, only removed. Objects are processed in labelling order (generated ones in room order). The furniture is
   rearranged once per building and seed (every test set of the building sees the same
   arrangement), from the building's test-split stream (:func:`furniture_key`); training sets
   draw nothing.
@@ -94,7 +95,7 @@ def furniture_key(seed: int, name: str, purpose: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, SPLIT_IDS["test"], zlib.crc32(name.encode()), purpose, 1]))
 
 
-def _floor(building: Building) -> np.ndarray:
+def map_floor(building: Building) -> np.ndarray:
     """The map's floor: free in the occupancy map, or in a room of ``rooms.png``."""
     return building.map.free() | (building.labels > 0)
 
@@ -118,7 +119,7 @@ def drawn_objects(building: Building) -> list[FurnitureObject]:
     """The objects of ``furnished.png`` (module docstring); none when the folder has no ``furnished.png``."""
     if building.furnished is None:
         return []
-    return _objects(_floor(building) & ~building.furnished, building.labels)
+    return _objects(map_floor(building) & ~building.furnished, building.labels)
 
 
 def _parts(floor: np.ndarray, clearance_px: float) -> int:
@@ -203,7 +204,7 @@ def arrange(objects: list[FurnitureObject], building: Building, shift_m: float, 
     if shift_m == 0 or not kept:
         return kept
     res = building.map.resolution
-    floor = _floor(building)
+    floor = map_floor(building)
     height, width = floor.shape
     gap = int(np.ceil(MIN_GAP_M / res))
     # taken[p]: how many objects' gap zones (the object grown by the gap) cover pixel p
@@ -225,7 +226,7 @@ def arrange(objects: list[FurnitureObject], building: Building, shift_m: float, 
     for obj, (zr, zc) in zip(kept, zones):
         np.add.at(taken, (zr, zc), -1)
         chosen = obj
-        for _ in range(SHIFT_TRIES):
+        for _ in range(SHIFT_TRIES if obj.room else 0):  # outside every room: stays put
             r, a = shift_m * np.sqrt(rng.random()), 2 * np.pi * rng.random()
             rows = obj.rows - int(round(r * np.sin(a) / res))  # rows run north to south
             cols = obj.cols + int(round(r * np.cos(a) / res))
