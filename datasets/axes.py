@@ -82,7 +82,8 @@ AXES: dict[str, Axis] = {a.name: a for a in (
     Axis("furniture_remove", "test_furniture_remove", "test sets' probability of removing each obstacle",
          "probability of removing each obstacle", "probability of removing each obstacle", "", 0.0, 1.0),
     # issue 13: real buildings' furniture (buildings source: 1 = test sets furnished from furnished.png)
-    Axis("furniture_drawn", "furniture_drawn", "test sets furnished with the building's drawn furniture (1) or not (0)",
+    Axis("furniture_drawn", "furniture_drawn",
+         "test sets furnished (1: the dataset's test furniture, furnished.png's when it has none) or not (0)",
          "drawn furniture in the test sets (0/1)", "drawn test furniture", "", 0.0, 1.0),
     # issue 13: a real Polaroid ring's faults ([dataset.sonar], gslbench.datasets.simulator.sonar.sensor_faults)
     Axis("dropout_rate", "test_dropout_rate", "test sets' probability that a reading's echo is lost (no point mapped)",

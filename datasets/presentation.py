@@ -8,6 +8,8 @@ report falls back on the defaults below):
 - ``gallery_title`` (str or None): the heading of the gallery section (``None``: no gallery);
 - ``gallery()`` -> :class:`Gallery`: sample inputs of every class (asked only with a title);
   it may raise ``InputError`` (e.g. a rooms folder that is gone): the report prints the message;
+- ``furniture_changes`` (str): the report's sentence on how the test sets' furniture is moved or
+  removed (the furniture axes; default :data:`FURNITURE_CHANGES`, the polygon rooms' rule);
 - ``describe_setting(table, values, sizes)`` (a class method) -> str: the report's sentence on
   the main result's data. A class method, since the report describes results whose data may
   no longer be at hand: ``table`` is the stored ``[dataset]`` table, ``values`` each result
@@ -24,6 +26,10 @@ import numpy as np
 
 #: the class noun of a source that names none
 DEFAULT_NOUN = "class"
+#: how the furniture axes change the test sets, for a source that does not say
+FURNITURE_CHANGES = ("The models are trained on the rooms as their files give them; the test sets come from the "
+                     "same rooms with each obstacle moved by a random offset of up to d metres (kept clear of walls and "
+                     "other obstacles), or removed with probability p.")
 
 
 @dataclass(frozen=True)
@@ -69,6 +75,11 @@ class Presentation(Protocol):
 def class_noun(source: Any) -> str:
     """What one class of ``source`` (a source or its class) is, for the report."""
     return str(getattr(source, "class_noun", DEFAULT_NOUN))
+
+
+def furniture_changes(source: Any) -> str:
+    """``source``'s sentence on how its furniture axes change the test sets."""
+    return str(getattr(source, "furniture_changes", FURNITURE_CHANGES))
 
 
 def gallery_title(source: Any) -> str | None:

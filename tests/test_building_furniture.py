@@ -189,3 +189,20 @@ def test_show_draws_the_test_furniture(offices, tmp_path, capsys):
     (offices / "furnished.png").unlink()
     assert main(["show", str(offices), "--furniture", "drawn", "--out", str(tmp_path / "x.png")]) == 2
     assert "furnished.png: missing; --furniture drawn needs it" in capsys.readouterr().err
+
+
+def test_furniture_axes_re_test_the_datasets_own_furniture(offices):
+    def source(**keys):
+        return BuildingsSource.from_table({"buildings": str(offices), **keys}, offices, "[dataset]")
+
+    generated = source(test_furniture="generated", test_furniture_remove=0.25)
+    assert generated.at_condition({"furniture_drawn": 1}) is generated  # furnished: its own furniture
+    bare = generated.at_condition({"furniture_drawn": 0}).spec
+    assert bare.test_furniture == "none" and bare.simulation.test_furniture_remove == 0 and bare.simulation.train_per_room == 0
+    moved = generated.at_condition({"furniture_shift_m": 0.5}).spec
+    assert (moved.test_furniture, moved.simulation.test_furniture_shift_m, moved.simulation.test_furniture_remove) == ("generated", 0.5, 0.25)
+    assert generated.row_values()["furniture_drawn"] == 1.0 and source().row_values()["furniture_drawn"] == 0.0
+    assert source().at_condition({"furniture_drawn": 1}).spec.test_furniture == "drawn"
+    with pytest.raises(InputError, match=r'^\[robustness\] furniture_remove: moves or removes test furniture, but \[dataset\] '
+                                         r'test_furniture = "none"; set test_furniture = "drawn"'):
+        source().at_condition({"furniture_remove": 0.5})

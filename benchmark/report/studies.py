@@ -18,6 +18,7 @@ import math
 
 import pandas as pd
 
+from gslbench.datasets import presentation
 from gslbench.datasets.axes import AXES
 
 from gslbench.benchmark.report import data as rd
@@ -87,9 +88,7 @@ def furniture(ctx: ReportContext) -> str | None:
     return _axis_study(ctx, ("furniture_shift_m", "furniture_remove"), "Open study: furniture moved or removed", (
         "§5.3: \"The addition of new furniture or the rearrangement of existing furniture will change the signature "
         "character of the room. How much the character changes and the effect it has on recognition is "
-        "situational.\" The models are trained on the rooms as their files give them; the test sets come from the "
-        "same rooms with each obstacle moved by a random offset of up to d metres (kept clear of walls and other "
-        "obstacles), or removed with probability p. The curves are in [Robustness](#robustness)."))
+        f"situational.\" {presentation.furniture_changes(ctx.data.source)} The curves are in [Robustness](#robustness)."))
 
 
 def unknown_room(ctx: ReportContext) -> str | None:

@@ -80,6 +80,11 @@ class BuildingsSource(DataSource):
         "train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL",
     }
     class_noun: ClassVar[str] = "room"
+    furniture_changes: ClassVar[str] = (
+        "The models are trained on the unfurnished rooms; the test sets come from the same rooms with their test "
+        "furniture (drawn in furnished.png, or generated against the walls) changed: each object (a connected piece "
+        "of it) moved by a random offset of up to d metres (kept on its room's floor and clear of the other "
+        "objects), or removed with probability p, once per building (docs/reference/building-map.md, test furniture).")
     given_images: ClassVar[bool] = False
 
     spec: BuildingsSpec
@@ -211,8 +216,8 @@ class BuildingsSource(DataSource):
         heading = changes.get("start_heading_error_deg", sim.start_heading_error_deg)
         furniture = self.spec.test_furniture
         moved = {field: changes.get(axis, getattr(sim, field)) for axis, field in FURNITURE_AXES.items()}
-        if "furniture_drawn" in changes:
-            furniture = "drawn" if changes["furniture_drawn"] >= 0.5 else "none"
+        if "furniture_drawn" in changes:  # 1: the dataset's own test furniture (drawn when it has none)
+            furniture = ("drawn" if furniture == "none" else furniture) if changes["furniture_drawn"] >= 0.5 else "none"
             if furniture == "none":  # no furniture left to move
                 moved = dict.fromkeys(moved, 0.0)
         if furniture == "none" and any(changes.get(axis, 0) != 0 for axis in FURNITURE_AXES):
@@ -238,7 +243,7 @@ class BuildingsSource(DataSource):
             "train_sonar": train.sonar, "train_rotation_deg": train.rotation_deg, "train_translation": train.translation,
             "test_sonar": test.sonar, "test_rotation_deg": test.rotation_deg, "test_translation": test.translation,
             "start_heading_error_deg": sim.start_heading_error_deg,
-            "furniture_drawn": 1.0 if self.spec.test_furniture == "drawn" else 0.0,
+            "furniture_drawn": 0.0 if self.spec.test_furniture == "none" else 1.0,
             "test_furniture_shift_m": sim.test_furniture_shift_m, "test_furniture_remove": sim.test_furniture_remove,
             "test_dropout_rate": sim.sonar.dropout_rate, "test_false_echo_rate": sim.sonar.false_echo_rate,
         }
