@@ -20,7 +20,7 @@ of a copy of the building. The rules:
   does not split the robot's free space (the pixels at the planner's clearance from the floor's
   edge, :mod:`.raster`) into more 4-connected parts than the room had without it. A rectangle that
   fails is redrawn, up to :data:`TRIES` times, then left out. The draws of a room come from the
-  dataset seed and the room's name only (:func:`furniture_key`): the same in every dataset of
+  dataset seed and the room's name only (:func:`furniture_rng`): the same in every dataset of
   that seed, whatever the other rooms.
 * **Moved and removed** (``test_furniture_shift_m``, ``test_furniture_remove``: the room
   simulator's furniture axes, :func:`gslbench.datasets.simulator.furniture.change_furniture`):
@@ -32,7 +32,7 @@ of a copy of the building. The rules:
   put. An object outside every room (room 0: in ``furnished.png`` mostly walls drawn a pixel
   thicker than the map's, or door lines) is never moved, only removed. Objects are processed in labelling order (generated ones in room order). The furniture is
   rearranged once per building and seed (every test set of the building sees the same
-  arrangement), from the building's test-split stream (:func:`furniture_key`); training sets
+  arrangement), from the building's test-split stream (:func:`furniture_rng`); training sets
   draw nothing.
 """
 
@@ -65,7 +65,7 @@ AGAINST_WALL = 0.8
 ON_FLOOR = 0.75
 #: placements tried per generated rectangle before it is left out
 TRIES = 100
-#: what a key is drawn for (:func:`furniture_key`)
+#: what a key is drawn for (:func:`furniture_rng`)
 ARRANGE, GENERATE = 1, 2
 
 
@@ -86,7 +86,7 @@ class FurnitureObject:
     room: int
 
 
-def furniture_key(seed: int, name: str, purpose: int) -> np.random.Generator:
+def furniture_rng(seed: int, name: str, purpose: int) -> np.random.Generator:
     """The test split's generator of a building or room ``name`` for ``purpose`` (:data:`ARRANGE`, :data:`GENERATE`).
 
     ``numpy.random.SeedSequence([seed, test split, crc32(name), purpose, 1])``: five words, so
@@ -194,7 +194,7 @@ def generated_objects(building: Building, seed: int, radius: float) -> list[Furn
     radius : float
         Robot radius in metres (the free space a rectangle must not split).
     """
-    return [o for room in building.rooms for o in _room_rectangles(building, room, radius, furniture_key(seed, room.name, GENERATE))]
+    return [o for room in building.rooms for o in _room_rectangles(building, room, radius, furniture_rng(seed, room.name, GENERATE))]
 
 
 def arrange(objects: list[FurnitureObject], building: Building, shift_m: float, remove_p: float,
@@ -266,7 +266,7 @@ def furnished_building(building: Building, furniture: str, seed: int, radius: fl
     if furniture == "drawn" and (building.furnished is None or (shift_m == 0 and remove_p == 0)):
         return building
     objects = drawn_objects(building) if furniture == "drawn" else generated_objects(building, seed, radius)
-    objects = arrange(objects, building, shift_m, remove_p, furniture_key(seed, building.name, ARRANGE))
+    objects = arrange(objects, building, shift_m, remove_p, furniture_rng(seed, building.name, ARRANGE))
     floor = np.ones(building.map.shape, bool)
     for o in objects:
         floor[o.rows, o.cols] = False
