@@ -7,7 +7,9 @@ the confusion matrix of the hardest building; a map of that building with its ro
 and the characters of its lookalike rooms; the source of the maps.
 
 The furnished columns are either datasets of their own (``test_furniture = "drawn"``) or the
-same trained models re-tested on furnished test sets (``[robustness] furniture_drawn = [1]``).
+same trained models re-tested on furnished test sets (``[robustness] furniture_drawn = [1]``);
+likewise the unfurnished columns of furnished datasets re-tested without furniture
+(``furniture_drawn = [0]``).
 
 Confidence intervals: over seeds (Student-t) when a condition has several seeds; with one seed,
 the Wilson score interval of the accuracy over that building's test sets (a binomial interval:
@@ -39,8 +41,9 @@ MAPS_SOURCE = (
 )
 
 
-#: the condition of the robustness axis furniture_drawn = 1
+#: the conditions of the robustness axis furniture_drawn = 1 and 0
 FURNISHED = "robustness:furniture_drawn=1"
+UNFURNISHED = "robustness:furniture_drawn=0"
 
 
 def accuracy_cell(g: pd.DataFrame) -> str:
@@ -57,7 +60,17 @@ def accuracy_cell(g: pd.DataFrame) -> str:
 
 
 def _conditions(t: pd.DataFrame) -> list[tuple[str, str]]:
-    return sorted({(d, f) for d, f in zip(t["doors"], t["test_furniture"])}, key=lambda c: (c[0] != "closed", c[1] != "none", c))
+    # by training doors (closed first), then the same doors in the test sets first, then no furniture first
+    return sorted({(d, f) for d, f in zip(t["doors"], t["test_furniture"])},
+                  key=lambda c: (not c[0].startswith("closed"), "→" in c[0], c[1] != "none", c))
+
+
+def _doors_label(t: pd.DataFrame) -> pd.DataFrame:
+    """``doors`` as the training setting, and ``training→test`` where the test sets had the other (``test_doors``)."""
+    if "test_doors" not in t.columns:
+        return t
+    other = t["test_doors"].notna() & (t["test_doors"] != t["doors"])
+    return t.assign(doors=t["doors"].where(~other, t["doors"] + "→" + t["test_doors"].fillna("")))
 
 
 def _building_facts(ctx: ReportContext, names: list[str]) -> tuple[str, dict, object]:
@@ -89,8 +102,10 @@ def buildings(ctx: ReportContext) -> str | None:
     r = ctx.data.results
     if "building" not in r.columns or r["building"].isna().all():
         return None
-    # the main rows, and the same models re-tested on furnished test sets
-    t = r[r["condition"].isin(["test", FURNISHED]) & (r["status"] == "ok") & r["building"].notna()]
+    # the main rows, and the same models re-tested with the other test furniture (not when it is their own)
+    own = r[r["condition"] == "test"].drop_duplicates("cell_key").set_index("cell_key")["test_furniture"]
+    other = r["condition"].isin([FURNISHED, UNFURNISHED]) & (r["test_furniture"] != r["cell_key"].map(own))
+    t = _doors_label(r[((r["condition"] == "test") | other) & (r["status"] == "ok") & r["building"].notna()])
     names = sorted(set(t["building"]))
     conditions = _conditions(t)
     facts, loaded, source = _building_facts(ctx, [n for n in names if "+" not in n])
