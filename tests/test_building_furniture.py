@@ -179,7 +179,7 @@ def test_bad_values_are_refused_in_one_line(offices, tmp_path, capsys):
                           + ('' if "[robustness]" in body else '[[method]]\nname = "driftmatch"\n'))
         assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 2
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and ("furniture" in err[0] or "test_doors" in err[0]), err
+        assert len(err) == 1 and ("moves or removes test furniture" in err[0] or "test_doors" in err[0]), err
 
 
 def test_show_draws_the_test_furniture(offices, tmp_path, capsys):
@@ -206,3 +206,11 @@ def test_furniture_axes_re_test_the_datasets_own_furniture(offices):
     with pytest.raises(InputError, match=r'^\[robustness\] furniture_remove: moves or removes test furniture, but \[dataset\] '
                                          r'test_furniture = "none"; set test_furniture = "drawn"'):
         source().at_condition({"furniture_remove": 0.5})
+
+
+def test_a_list_of_test_furniture_gives_one_dataset_each(offices):
+    from gslbench.datasets.buildings.source import BuildingsSource
+
+    source = BuildingsSource.from_table({"buildings": str(offices), "train_per_room": 1, "test_per_room": 1,
+                                         "test_furniture": ["none", "drawn"]}, offices.parent, "[dataset]")
+    assert [part.spec.test_furniture for part in source.parts()] == ["none", "drawn"]

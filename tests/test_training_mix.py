@@ -47,13 +47,14 @@ def test_the_mix_parses_to_its_widest_ranges_and_keys_only_when_given():
     assert json.loads(spec.canonical_json())["train_corruption_mix"][0] == MIX[0]
     assert "train_corruption_mix" not in json.loads(DatasetSpec().canonical_json())
     assert mix_text(spec).startswith("0.05/9°/0.05; 0.15/18°/0.1") and mix_text(DatasetSpec()) is None
+    assert DatasetSpec.from_mapping(spec.to_dict()) == spec  # a spec's own dict reads back (round trip)
 
 
 @pytest.mark.parametrize("table, word", [
     ({"train_corruption_mix": MIX[:1]}, "at least two"),
     ({"train_corruption_mix": "low"}, "at least two"),
     ({"train_corruption_mix": [MIX[0], MIX[0]]}, "twice"),
-    ({"train_corruption_mix": MIX, "train_corruption": MIX[0]}, "not both"),
+    ({"train_corruption_mix": MIX, "train_corruption": MIX[0]}, "not both"),  # not the mix's widest ranges
     ({"train_corruption_mix": [MIX[0], {"sonar": 2.0}]}, "train_corruption_mix[1].sonar"),
     ({"train_corruption_mix": [MIX[0], {"noise": 0.1}]}, "unknown key"),
 ])

@@ -79,6 +79,21 @@ def test_what_tune_cannot_run_is_refused_in_one_line(tmp_path, capsys, methods, 
     assert not (tmp_path / "out").exists()
 
 
+def test_two_entries_of_one_method_need_distinct_labels(tmp_path, capsys):
+    config = write_config(tmp_path, CENTROID + '[[method]]\nname = "nearest-centroid"\nparams = {metric = "manhattan"}\n')
+    assert main(["tune", str(config), "--budget", "2", "--out", str(tmp_path / "out")]) == 2
+    assert "distinct label" in one_line_error(capsys)
+
+
+def test_a_search_space_without_its_default_is_refused(tmp_path, capsys, monkeypatch):
+    from gslbench_plugin_example import NearestCentroid
+
+    monkeypatch.setattr(NearestCentroid, "search_space", {"metric": Choice("manhattan")})
+    config = write_config(tmp_path, CENTROID, extra="\n[execution]\njobs = 1\n")
+    assert main(["tune", str(config), "--budget", "2", "--out", str(tmp_path / "out")]) == 2
+    assert "search_space is not valid (metric: the default 'euclidean'" in one_line_error(capsys)
+
+
 @pytest.mark.parametrize("budget", ["0", "1001"])
 def test_a_budget_out_of_range_is_refused(tmp_path, capsys, budget):
     config = write_config(tmp_path, CENTROID)
@@ -90,6 +105,9 @@ def test_a_budget_out_of_range_is_refused(tmp_path, capsys, budget):
 def test_the_default_is_trial_0_only_when_it_lies_inside_the_space():
     space = {"k": IntRange(1, 10), "x": FloatRange(0.0, 1.0), "shape": Choice((6, 6), (8, 8))}
     assert default_inside(space, {"k": 3, "x": 0.5, "shape": [8, 8]}) == {"k": 3, "x": 0.5, "shape": (8, 8)}
+    rot = {"rot": Choice((), (-10, 10))}
+    start = default_inside(rot, {"rot": [-10.0, 10.0]})
+    assert start == {"rot": (-10, 10)} and encode(rot["rot"], start["rot"]) in distributions(rot)["rot"].choices
     assert default_inside(space, {"k": 30, "x": 0.5, "shape": (8, 8)}) is None
     assert default_inside(space, {"k": 3, "x": 0.5, "shape": (7, 7)}) is None
     assert default_inside(space, {"k": True, "x": 0.5, "shape": (8, 8)}) is None
@@ -181,11 +199,11 @@ params = {metric = "manhattan"}
 def test_a_failing_trial_is_reported_as_a_failure_not_as_accuracy(tmp_path, capsys, monkeypatch):
     from gslbench_plugin_example import RaisesInFit
 
-    monkeypatch.setattr(RaisesInFit, "search_space", {"message": Choice("fails one way", "fails another")}, raising=False)
+    monkeypatch.setattr(RaisesInFit, "search_space", {"message": Choice("this plugin always fails in fit", "fails another")}, raising=False)
     config = write_config(tmp_path, '[[method]]\nname = "raises-in-fit"\n', extra="\n[execution]\njobs = 1\n")
     out = tmp_path / "out"
     assert main(["tune", str(config), "--budget", "2", "--out", str(out), "--quiet"]) == 1
     rows = read_trials(out)
     assert [r["state"] for r in rows] == ["failed", "failed"] and all(r["accuracy"] == "" for r in rows)
-    assert all("RuntimeError: fails" in r["error"] for r in rows)
+    assert rows[0]["origin"] == "default" and all("RuntimeError: " in r["error"] for r in rows)
     assert "every trial failed" in (out / "report.md").read_text()

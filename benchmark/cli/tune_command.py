@@ -71,7 +71,8 @@ def tune_command(config: Path, out: Path, budget: int, *, jobs: int | None = Non
     Returns
     -------
     int
-        0; 1 if a trial failed (its cell's row says why; a rerun retries it); 128 + the signal
+        0; 1 if a trial failed (a cell failed or was skipped: its row says why; a rerun retries a
+        failed one); 128 + the signal
         number if stopped (every finished cell is saved; rerun the same command to resume).
 
     Raises
@@ -143,9 +144,10 @@ def _tune(cfg: BenchmarkConfig, cells: list[Cell], budget: int, execution: Execu
             store.export_csv(out / CSV_NAME)
         store.finish_run(run_id, time.perf_counter() - started)
         trials, report = write_tuning_files(out, cfg, studies, budget, commit)
-        summary = (f"{sum(len(s.trials) for s in studies)} trials: {counts['run']} cells run, {counts['done']} already done "
-                   f"in {out / DB_NAME}, {counts['failed']} failed")
+        failed_trials = sum(t.value is None for s in studies for t in s.trials)
+        summary = (f"{sum(len(s.trials) for s in studies)} trials ({failed_trials} failed): {counts['run']} cells run, "
+                   f"{counts['done']} already done in {out / DB_NAME}, {counts['failed']} failed")
         logs.line(f"finished: {summary}")
     _say(summary)
     _say(f"trials: {trials}; report: {report}")
-    return 1 if counts["failed"] else 0
+    return 1 if failed_trials else 0

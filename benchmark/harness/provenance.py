@@ -15,6 +15,7 @@ from gslbench.methods.base import method_entry_points
 #: distributions whose versions can change a result
 CORE_DISTRIBUTIONS = (
     "gslbench", "numpy", "scipy", "numba", "scikit-learn", "minisom", "torch", "joblib", "dask", "distributed",
+    "optuna",  # gslbench tune's sampler: its version decides the proposals
 )
 
 

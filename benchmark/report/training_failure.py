@@ -31,8 +31,9 @@ def trained_rooms(rooms: object) -> int:
 
 
 def is_training_failure(accuracy: float, n_rooms: int) -> bool:
-    """Whether ``accuracy`` (a fraction) is within :data:`NEAR_CHANCE_POINTS` of chance 1 / ``n_rooms``."""
-    return n_rooms > 0 and 100.0 * accuracy < 100.0 / n_rooms + NEAR_CHANCE_POINTS - 1e-9  # 1e-9: 15 % at N = 10 is not below
+    """Whether ``accuracy`` (a fraction) is within :data:`NEAR_CHANCE_POINTS` of chance 1 / ``n_rooms``
+    (never with one room or fewer: nothing to learn)."""
+    return n_rooms > 1 and 100.0 * accuracy < 100.0 / n_rooms + NEAR_CHANCE_POINTS - 1e-9  # 1e-9: 15 % at N = 10 is not below
 
 
 def training_failures(rows: pd.DataFrame) -> pd.Series:
@@ -57,6 +58,7 @@ def mark_training_failures(results: pd.DataFrame) -> pd.DataFrame:
                     f"chance ({100 / trained_rooms(r):.2f} %, N = {trained_rooms(r)} rooms)"
                for key, a, r in zip(failed["cell_key"], failed["accuracy"], failed["rooms"])}
     out = results.copy()
+    out["error"] = out["error"].astype(object)
     hit = out["cell_key"].isin(list(reasons))
     out.loc[hit, "status"] = "failed"
     out.loc[hit, "error"] = out.loc[hit, "cell_key"].map(reasons)

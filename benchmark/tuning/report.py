@@ -64,6 +64,8 @@ def trials_csv(studies: Sequence[MethodStudy]) -> str:
 
 def report_markdown(config: BenchmarkConfig, studies: Sequence[MethodStudy], budget: int, commit: str | None) -> str:
     """The tuning report (module docstring)."""
+    from importlib.metadata import version
+
     dataset = config.to_dict()["dataset"]
     lines = [
         f"# Tuning: {config.title or config.path.name}", "",
@@ -71,7 +73,8 @@ def report_markdown(config: BenchmarkConfig, studies: Sequence[MethodStudy], bud
         f"**Rule (the same for every method):** {budget} trials per method, each the mean `test` accuracy over the "
         f"tuning seeds {', '.join(map(str, config.seeds))} (validation sets drawn from those seeds at the config's test "
         f"condition; no reported seed). Trial 0 is the method's default (when it lies inside the searched space); the "
-        f"others are proposed by `{SAMPLER}`, seeded per method and trial. A failed trial counts against the budget. "
+        f"others are proposed by `{SAMPLER}` (Optuna {version('optuna')}; at random for its first 10 trials), seeded per "
+        "method and trial. A failed trial counts against the budget. "
         "The best: the highest accuracy, ties to the earliest trial (the default first).", "",
         f"Data (`[dataset]`, the tuning rooms and the test condition): `{json.dumps(dataset, sort_keys=True)}`", "",
     ]

@@ -12,11 +12,7 @@ from typing import Any, Mapping
 
 from optuna.distributions import BaseDistribution, CategoricalDistribution, FloatDistribution, IntDistribution
 
-from gslbench.methods.search_space import Choice, FloatRange, IntRange
-
-
-def _tuples(value: Any) -> Any:
-    return tuple(_tuples(v) for v in value) if isinstance(value, list) else value
+from gslbench.methods.search_space import Choice, FloatRange, IntRange, as_config_value
 
 
 def distributions(space: Mapping[str, Any]) -> dict[str, BaseDistribution]:
@@ -37,7 +33,7 @@ def distributions(space: Mapping[str, Any]) -> dict[str, BaseDistribution]:
 
 def decode(space: Mapping[str, Any], values: Mapping[str, Any]) -> dict[str, Any]:
     """A trial's sampled values as method parameters (a choice's JSON text decoded)."""
-    return {name: _tuples(json.loads(v)) if isinstance(space[name], Choice) else v for name, v in values.items()}
+    return {name: as_config_value(json.loads(v)) if isinstance(space[name], Choice) else v for name, v in values.items()}
 
 
 def encode(dim: Any, value: Any) -> Any:
@@ -46,7 +42,7 @@ def encode(dim: Any, value: Any) -> Any:
 
 
 def describe(dim: Any) -> str:
-    """The searched range in words: ``50-500 (log)``, ``one of (6, 6), (8, 8)``."""
+    """The searched range in words: ``50-500 (log)``, ``one of [6, 6], [8, 8]``."""
     if isinstance(dim, Choice):
         return "one of " + ", ".join(json.dumps(c) for c in dim.choices)
     return f"{dim.low:g}-{dim.high:g}" + (" (log)" if dim.log else "")

@@ -4,8 +4,9 @@ Rule (the same for every method; docs/reference/tuning.md):
 
 * a trial fixes every searched parameter to one value and runs the method's cells on every seed
   of the config (tuning seeds only, :mod:`.rules`), through the same harness and results store
-  as ``gslbench run``; its value is the mean over the seeds of the ``test`` condition's accuracy
-  (the validation sets, drawn from the tuning seeds at the config's own test condition);
+  as ``gslbench run``; its value is the mean over its cells (every dataset of every seed) of the
+  ``test`` condition's accuracy (the validation sets, drawn from the tuning seeds at the config's
+  own test condition);
 * trial 0 is the method's current default (when it lies inside the declared space), so that
   every report shows the default beside the best; the other trials are proposed by Optuna's
   TPE sampler, seeded per method and trial number (:func:`trial_seed`);
@@ -13,9 +14,12 @@ Rule (the same for every method; docs/reference/tuning.md):
   against the budget;
 * the best trial: the highest value; ties go to the earliest trial (the default first).
 
-Resuming: the proposals depend only on the seeds and the values of the earlier trials, and every
-finished cell is in ``OUT/results.sqlite``; a rerun of the same command proposes the same trials,
-finds their cells done, and goes on where the interrupted run stopped.
+Resuming: the proposals depend only on the seeds, the values of the earlier trials and the Optuna
+version (recorded with the run), and every finished cell is in ``OUT/results.sqlite``; a rerun of
+the same command proposes the same trials, finds their cells done, and goes on where the
+interrupted run stopped. A failed cell is retried: if it now succeeds, the later proposals change.
+TPE proposes at random for its first 10 trials (Optuna's ``n_startup_trials``), so a budget of 11
+or fewer is a seeded random search after the default.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from typing import Any, Callable
 import optuna
 
 from gslbench.methods.base import load_method, method_parameters
-from gslbench.methods.search_space import as_config_value, contains
+from gslbench.methods.search_space import Choice, as_config_value, contains
 
 from gslbench.benchmark.harness.config import BenchmarkConfig, MethodEntry
 from gslbench.benchmark.harness.matrix import Cell, expand
@@ -99,10 +103,15 @@ def searched_space(entry: MethodEntry) -> dict[str, Any]:
 
 
 def default_inside(space: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any] | None:
-    """The searched parameters' defaults (as a config gives them), or None if one lies outside its dimension."""
+    """The searched parameters' defaults, or None if one lies outside its dimension.
+
+    A choice's default is given as the matching choice itself (``(-10, 10)`` for a default
+    ``[-10.0, 10.0]``), so that it encodes to one of the sampler's categories.
+    """
     if any(not contains(dim, defaults.get(name)) for name, dim in space.items()):
         return None
-    return {name: as_config_value(defaults[name]) for name in space}
+    return {name: next(c for c in dim.choices if contains(Choice(c), defaults[name])) if isinstance(dim, Choice)
+            else defaults[name] for name, dim in space.items()}
 
 
 def trial_seed(entry: MethodEntry, number: int) -> int:
@@ -118,15 +127,19 @@ def trial_config(config: BenchmarkConfig, entry: MethodEntry, params: dict[str, 
 
 
 def _score(store: ResultStore, cells: list[Cell]) -> tuple[float | None, dict[int, float | None], str | None]:
-    """Mean ``test`` accuracy over the cells (one per seed), per seed, and the first error."""
+    """Mean ``test`` accuracy over the cells (every dataset of every seed), the mean per seed, and
+    the first error (None when every cell scored)."""
     keys = {c.key: c.seed for c in cells}
-    rows = [r for r in store.rows() if r["cell_key"] in keys and r["condition"] == "test"]
-    per_seed: dict[int, float | None] = {keys[r["cell_key"]]: r["accuracy"] for r in rows}
-    error = next((f"seed {keys[r['cell_key']]}: {r['status']}: {r['error']}" for r in rows if r["status"] != "ok"), None)
-    accs = [per_seed.get(c.seed) for c in cells]
-    if error is not None or any(a is None or math.isnan(a) for a in accs):
+    rows = {r["cell_key"]: r for r in store.rows() if r["cell_key"] in keys and r["condition"] == "test"}
+    error = next((f"seed {keys[k]}: {r['status']}: {r['error']}" for k, r in rows.items() if r["status"] != "ok"), None)
+    accs = {c.key: rows[c.key]["accuracy"] if c.key in rows else None for c in cells}
+    per_seed: dict[int, float | None] = {}
+    for seed in dict.fromkeys(c.seed for c in cells):
+        mine = [accs[c.key] for c in cells if c.seed == seed]
+        per_seed[seed] = None if any(a is None or math.isnan(a) for a in mine) else sum(mine) / len(mine)
+    if error is not None or any(a is None or math.isnan(a) for a in accs.values()):
         return None, per_seed, error or "no accuracy (no test set scored)"
-    return sum(accs) / len(accs), per_seed, None
+    return sum(accs.values()) / len(accs), per_seed, None
 
 
 def tune_entry(config: BenchmarkConfig, entry: MethodEntry, budget: int, store: ResultStore,

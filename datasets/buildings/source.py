@@ -133,7 +133,8 @@ class BuildingsSource(DataSource):
         # every listed test furniture is validated: a furniture change must fit each
         for f in furniture_list[1:]:
             BuildingsSpec.from_mapping({**table, "test_furniture": f}, where)
-        spec = BuildingsSpec.from_mapping({**table, **({"test_doors": test_doors_list[0]} if test_doors_list[0] else {})}, where)
+        first = {"test_furniture": furniture_list[0], **({"test_doors": test_doors_list[0]} if test_doors_list[0] else {})}
+        spec = BuildingsSpec.from_mapping({**table, **first}, where)
         try:
             building_folders(spec.buildings, spec.select)
         except InputError as exc:

@@ -200,11 +200,12 @@ class RoomsSource(DataSource):
         from gslbench.datasets.simulator.generate import generate
 
         spec = self.spec.replace(train_per_room=1, test_per_room=1)
-        clean = generate(spec.replace(train_corruption=Corruption(), test_corruption=Corruption()))
+        clean = generate(spec.replace(train_corruption=Corruption(), test_corruption=Corruption(), train_corruption_mix=()))
         noisy = generate(spec)
         rooms = [str(r) for r in noisy.rooms]
         rows = [("no corruption\n" + _corruption_label(Corruption()), _per_room(clean, "train", len(rooms))),
-                ("train\n" + _corruption_label(spec.train_corruption), _per_room(noisy, "train", len(rooms))),
+                ("train\n" + (f"mixed: {mix_text(spec)}" if spec.train_corruption_mix else _corruption_label(spec.train_corruption)),
+                 _per_room(noisy, "train", len(rooms))),
                 ("test\n" + _corruption_label(spec.test_corruption), _per_room(noisy, "test", len(rooms)))]
         caption = (f"Each room's 29 x 29 room character (16 m x 12.7 m, south at the bottom; paper figures 1 and 4): "
                    f"one data set per room generated from the run's [dataset] table with seed {spec.seed}, without "

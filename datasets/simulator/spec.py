@@ -286,11 +286,8 @@ class DatasetSpec:
 
 def _mix(table: Mapping[str, Any], where: str) -> dict[str, Any]:
     """``train_corruption_mix`` (at least two distinct corruption tables) and the widest ranges as
-    ``train_corruption``; refused beside an explicit ``train_corruption``."""
+    ``train_corruption``; refused beside an explicit ``train_corruption`` other than those ranges."""
     value, key = table["train_corruption_mix"], f"{where}.train_corruption_mix"
-    if "train_corruption" in table:
-        raise InputError(f"{key}: give either train_corruption (one corruption) or train_corruption_mix (a mixed "
-                         "training set), not both")
     if not isinstance(value, list) or len(value) < 2:
         raise InputError(f"{key} = {value!r}: must be a list of at least two corruption tables, e.g. "
                          "[{sonar = 0.05, rotation_deg = 9.0, translation = 0.05}, {sonar = 0.15, rotation_deg = 18.0, translation = 0.1}]")
@@ -298,6 +295,10 @@ def _mix(table: Mapping[str, Any], where: str) -> dict[str, Any]:
     if len(set(mix)) != len(mix):
         raise InputError(f"{key}: lists a corruption twice; list each once")
     widest = Corruption(*(max(getattr(c, f.name) for c in mix) for f in fields(Corruption)))
+    # a spec's own dict (to_dict) holds both: an explicit train_corruption is accepted when it is the widest
+    if "train_corruption" in table and _sub(Corruption, table["train_corruption"], f"{where}.train_corruption") != widest:
+        raise InputError(f"{key}: give either train_corruption (one corruption) or train_corruption_mix (a mixed "
+                         "training set), not both")
     return {"train_corruption_mix": mix, "train_corruption": widest}
 
 
