@@ -35,6 +35,7 @@ PENDING = {
 SUMMARIES = {
     "studies/frontier": "python -m gslbench.benchmark.report.frontier reports/studies/frontier --baseline driftmatch",
     "studies/segmentation/scores": "gslbench segment-score ../shared/buildings --select",
+    "studies/paper/regimes": "gslbench table reports/paper reports/studies/paper/train_at_test reports/studies/paper/mixed_training --by method",
 }
 
 
