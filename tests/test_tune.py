@@ -128,6 +128,19 @@ def test_the_best_trial_is_the_highest_ties_to_the_earliest_and_failures_never_w
     study = MethodStudy(MethodEntry("m", {}), {}, trials)
     assert study.best.number == 2 and study.default.number == 0
     assert MethodStudy(MethodEntry("m", {}), {}, trials[1:2]).best is None
+    near_chance = Trial(4, {"a": 5}, 0.9, {}, "sampler", None, training_failures=1)
+    assert MethodStudy(MethodEntry("m", {}), {}, (*trials, near_chance)).best.number == 2
+
+
+def test_the_report_names_a_training_failure_and_never_calls_it_the_best(tmp_path):
+    from gslbench.benchmark.harness.config import load_config
+    from gslbench.benchmark.tuning.report import report_markdown
+
+    config = load_config(write_config(tmp_path, CENTROID))
+    trials = (Trial(0, {"shrink": 0.0}, 0.5, {90: 0.5}, "default"),
+              Trial(1, {"shrink": 0.5}, 0.12, {90: 0.12}, "sampler", None, training_failures=1))
+    text = report_markdown(config, [MethodStudy(MethodEntry("nearest-centroid", {}), {"shrink": FloatRange(0.0, 0.9)}, trials)], 2, None)
+    assert "| 1 | sampler | shrink=0.5 | training failure in 1 cell(s) (12.00 %) | 50.00 % |" in text
 
 
 def test_each_method_and_trial_has_its_own_sampler_seed():

@@ -23,7 +23,8 @@ from gslbench.benchmark.tuning.study import SAMPLER, MethodStudy
 
 TRIALS_CSV = "trials.csv"
 REPORT_MD = "report.md"
-TRIAL_COLUMNS = ("method", "label", "trial", "origin", "state", "accuracy", "params", "accuracy_per_seed", "error")
+TRIAL_COLUMNS = ("method", "label", "trial", "origin", "state", "accuracy", "params", "accuracy_per_seed", "error",
+                 "training_failures")
 
 
 def _name(study: MethodStudy) -> str:
@@ -57,7 +58,7 @@ def trials_csv(studies: Sequence[MethodStudy]) -> str:
             writer.writerow([
                 study.entry.name, _name(study), t.number, t.origin, "ok" if t.value is not None else "failed",
                 "" if t.value is None else repr(t.value), json.dumps(t.params, sort_keys=True),
-                json.dumps({str(s): a for s, a in sorted(t.per_seed.items())}), t.error or "",
+                json.dumps({str(s): a for s, a in sorted(t.per_seed.items())}), t.error or "", t.training_failures,
             ])
     return text.getvalue()
 
@@ -75,7 +76,8 @@ def report_markdown(config: BenchmarkConfig, studies: Sequence[MethodStudy], bud
         f"condition; no reported seed). Trial 0 is the method's default (when it lies inside the searched space); the "
         f"others are proposed by `{SAMPLER}` (Optuna {version('optuna')}; at random for its first 10 trials), seeded per "
         "method and trial. A failed trial counts against the budget. "
-        "The best: the highest accuracy, ties to the earliest trial (the default first).", "",
+        "The best: the highest accuracy, ties to the earliest trial (the default first); a trial with a training "
+        "failure (a cell within 5 points of chance, `benchmark/report/training_failure.py`) is named so and is never the best.", "",
         f"Data (`[dataset]`, the tuning rooms and the test condition): `{json.dumps(dataset, sort_keys=True)}`", "",
     ]
     if config.description:
@@ -104,9 +106,11 @@ def _method_section(study: MethodStudy) -> list[str]:
     lines += ["", "| trial | origin | parameters | accuracy | best so far |", "|---|---|---|---|---|"]
     running: float | None = None
     for t in study.trials:
-        if t.value is not None and (running is None or t.value > running):
+        if t.value is not None and not t.training_failures and (running is None or t.value > running):
             running = t.value
         shown = _pct(t.value) + (f" ({t.error})" if t.error else "")
+        if t.training_failures:
+            shown = f"training failure in {t.training_failures} cell(s) ({shown})"
         lines.append(f"| {t.number} | {t.origin} | {_params(t.params)} | {shown} | {_pct(running) if running is not None else '—'} |")
     return lines
 

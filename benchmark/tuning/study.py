@@ -12,7 +12,10 @@ Rule (the same for every method; docs/reference/tuning.md):
   TPE sampler, seeded per method and trial number (:func:`trial_seed`);
 * a trial whose cell fails, or that scores no test set, is a failed trial (no value); it counts
   against the budget;
-* the best trial: the highest value; ties go to the earliest trial (the default first).
+* the best trial: the highest value; ties go to the earliest trial (the default first); a trial
+  with a training failure among its cells (accuracy within 5 points of chance) is never the best
+  and the report names it a failure (its accuracy stays the sampler's objective, so the proposals
+  are those of the plain rule).
 
 Resuming: the proposals depend only on the seeds, the values of the earlier trials and the Optuna
 version (recorded with the run), and every finished cell is in ``OUT/results.sqlite``; a rerun of
@@ -38,6 +41,7 @@ from gslbench.methods.search_space import Choice, as_config_value, contains
 from gslbench.benchmark.harness.config import BenchmarkConfig, MethodEntry
 from gslbench.benchmark.harness.matrix import Cell, expand
 from gslbench.benchmark.harness.store import ResultStore
+from gslbench.benchmark.report.training_failure import is_training_failure, trained_rooms
 from gslbench.benchmark.tuning.space import decode, distributions, encode
 
 #: the sampler of every method's search (Optuna's default sampler; its own defaults otherwise)
@@ -62,6 +66,9 @@ class Trial:
         ``"default"`` or ``"sampler"``.
     error : str or None
         Why the trial failed (the first failed cell's error).
+    training_failures : int
+        Its cells that are training failures (:mod:`gslbench.benchmark.report.training_failure`):
+        their accuracy is still the sampler's objective, but reports name them failures.
     """
 
     number: int
@@ -70,6 +77,7 @@ class Trial:
     per_seed: dict[int, float | None]
     origin: str
     error: str | None = None
+    training_failures: int = 0
 
 
 @dataclass(frozen=True)
@@ -82,8 +90,8 @@ class MethodStudy:
 
     @property
     def best(self) -> Trial | None:
-        """The highest value; ties to the earliest trial; None when every trial failed."""
-        scored = [t for t in self.trials if t.value is not None]
+        """The highest value; ties to the earliest trial; None when every trial failed (or failed to train)."""
+        scored = [t for t in self.trials if t.value is not None and not t.training_failures]
         return max(scored, key=lambda t: (t.value, -t.number)) if scored else None
 
     @property
@@ -126,20 +134,22 @@ def trial_config(config: BenchmarkConfig, entry: MethodEntry, params: dict[str, 
     return dataclasses.replace(config, methods=(MethodEntry(entry.name, fixed, entry.label),))
 
 
-def _score(store: ResultStore, cells: list[Cell]) -> tuple[float | None, dict[int, float | None], str | None]:
-    """Mean ``test`` accuracy over the cells (every dataset of every seed), the mean per seed, and
-    the first error (None when every cell scored)."""
+def _score(store: ResultStore, cells: list[Cell]) -> tuple[float | None, dict[int, float | None], str | None, int]:
+    """Mean ``test`` accuracy over the cells (every dataset of every seed), the mean per seed, the
+    first error (None when every cell scored), and how many cells are training failures."""
     keys = {c.key: c.seed for c in cells}
     rows = {r["cell_key"]: r for r in store.rows() if r["cell_key"] in keys and r["condition"] == "test"}
     error = next((f"seed {keys[k]}: {r['status']}: {r['error']}" for k, r in rows.items() if r["status"] != "ok"), None)
     accs = {c.key: rows[c.key]["accuracy"] if c.key in rows else None for c in cells}
+    failures = sum(r["status"] == "ok" and r["accuracy"] is not None
+                   and is_training_failure(float(r["accuracy"]), trained_rooms(r["rooms"])) for r in rows.values())
     per_seed: dict[int, float | None] = {}
     for seed in dict.fromkeys(c.seed for c in cells):
         mine = [accs[c.key] for c in cells if c.seed == seed]
         per_seed[seed] = None if any(a is None or math.isnan(a) for a in mine) else sum(mine) / len(mine)
     if error is not None or any(a is None or math.isnan(a) for a in accs.values()):
-        return None, per_seed, error or "no accuracy (no test set scored)"
-    return sum(accs.values()) / len(accs), per_seed, None
+        return None, per_seed, error or "no accuracy (no test set scored)", failures
+    return sum(accs.values()) / len(accs), per_seed, None, failures
 
 
 def tune_entry(config: BenchmarkConfig, entry: MethodEntry, budget: int, store: ResultStore,
@@ -179,10 +189,10 @@ def tune_entry(config: BenchmarkConfig, entry: MethodEntry, budget: int, store: 
         cfg = trial_config(config, entry, params)
         cells = expand(cfg)
         run_cells(cfg, cells)
-        value, per_seed, error = _score(store, cells)
+        value, per_seed, error, failures = _score(store, cells)
         if value is None:
             study.tell(ask, state=optuna.trial.TrialState.FAIL)
         else:
             study.tell(ask, value)
-        trials.append(Trial(number, params, value, per_seed, origin, error))
+        trials.append(Trial(number, params, value, per_seed, origin, error, failures))
     return MethodStudy(entry, space, tuple(trials))
