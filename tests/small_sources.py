@@ -27,7 +27,8 @@ def small_tables(folder: Path) -> dict[str, dict]:
     return {
         "rooms": {"rooms": "builtin", **tiny},
         "digits": {},
-        "buildings": {"buildings": str(building.parent), **tiny},
+        # drawn test furniture (the map written above has furnished.png): every axis applies, the furniture ones too
+        "buildings": {"buildings": str(building.parent), "test_furniture": "drawn", **tiny},
         "pooled": {**tiny, "part": [{"source": "rooms", "rooms": "builtin"}, {"source": "buildings", "buildings": str(building.parent),
                                                                                "per_building": False}]},
         "logs": {"logs": str(logs), "buildings": str(building.parent), "train": "log", "run_length_m": 1.0},
