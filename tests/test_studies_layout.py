@@ -29,7 +29,6 @@ REPORTS = ROOT / "reports"
 PENDING = {
     "studies/buildings/full": "full protocol not yet run, issue 27 (studies/buildings/reduced is the reduced run)",
     "studies/scale/full": "full protocol not yet run, issue 27 (studies/scale/reduced is the reduced run)",
-    "tuning/shortlist_test_corruption": "not yet run, issue 27 (reports/tuning/shortlist is the training-corruption choice)",
 }
 #: report folder (under reports) -> the command that writes it from its group's reports
 SUMMARIES = {
