@@ -188,7 +188,7 @@ def test_show_draws_the_test_furniture(offices, tmp_path, capsys):
         assert main(["show", target, "--furniture", furniture, "--out", str(out)]) == 0 and out.stat().st_size > 0
     (offices / "furnished.png").unlink()
     assert main(["show", str(offices), "--furniture", "drawn", "--out", str(tmp_path / "x.png")]) == 2
-    assert "furnished.png: missing; --furniture drawn needs it" in capsys.readouterr().err
+    assert "furnished.png: missing; test furniture \"drawn\" (--furniture drawn, or the config's test_furniture) needs it" in capsys.readouterr().err
 
 
 def test_furniture_axes_re_test_the_datasets_own_furniture(offices):

@@ -132,7 +132,8 @@ def show_building_command(folder: Path, number: int | None, spec_table: dict, ou
         building = furnished_building(building, spec.test_furniture, sim.seed, sim.exploration.robot_radius_m,
                                       sim.test_furniture_shift_m, sim.test_furniture_remove)
         if building.furnished is None:
-            raise InputError(f"{folder / 'furnished.png'}: missing; --furniture drawn needs it (or --furniture generated)")
+            raise InputError(f"{folder / 'furnished.png'}: missing; test furniture \"drawn\" (--furniture drawn, or the "
+                             "config's test_furniture) needs it; use \"generated\" instead")
     if number is None:
         return draw_building_figure(building, out, spec.test_furniture)
     room = building.room(number)

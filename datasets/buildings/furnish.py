@@ -193,6 +193,11 @@ def generated_objects(building: Building, seed: int, radius: float) -> list[Furn
         The dataset seed.
     radius : float
         Robot radius in metres (the free space a rectangle must not split).
+
+    Returns
+    -------
+    list of FurnitureObject
+        The rectangles placed, room by room (a room's draw depends only on the seed and its name).
     """
     return [o for room in building.rooms for o in _room_rectangles(building, room, radius, furniture_rng(seed, room.name, GENERATE))]
 
@@ -242,7 +247,7 @@ def arrange(objects: list[FurnitureObject], building: Building, shift_m: float, 
 
 
 def furnished_building(building: Building, furniture: str, seed: int, radius: float, shift_m: float = 0.0,
-                  remove_p: float = 0.0) -> Building:
+                       remove_p: float = 0.0) -> Building:
     """The building as its furnished sets see it: :attr:`~.building.Building.furnished` set to the floor
     left by the furniture (module docstring).
 
