@@ -38,7 +38,7 @@ from gslbench.benchmark.harness.runner import (
 )
 from gslbench.benchmark.harness.lock import out_lock
 from gslbench.benchmark.harness.preflight import check_datasets
-from gslbench.benchmark.harness.signals import interrupt_of, stop_on_signals
+from gslbench.benchmark.harness.signals import stop_on_signals, stopped_signal
 from gslbench.benchmark.harness.store import CSV_NAME, DB_NAME, ResultStore, utc_now
 
 
@@ -283,10 +283,9 @@ def run_command(
         with stop_on_signals():
             return _run(cfg, cells, execution, backend, out, force, quiet, report, wait, started, method, fail_fast)
     except (KeyboardInterrupt, SystemError) as exc:  # Ctrl-C or SIGTERM: the CSV is exported, the workers are gone
-        stop = interrupt_of(exc)
-        if stop is None:
+        signum = stopped_signal(exc)
+        if signum is None:
             raise
-        signum = getattr(stop, "signum", signal.SIGINT)
         _say(f"stopped by {signal.Signals(signum).name}: every finished cell is saved in {out / DB_NAME} "
              f"and {out / CSV_NAME}; rerun the same command to resume")
         return 128 + signum

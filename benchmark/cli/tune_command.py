@@ -31,7 +31,7 @@ from gslbench.benchmark.harness.matrix import Cell, expand
 from gslbench.benchmark.harness.preflight import check_datasets
 from gslbench.benchmark.harness.provenance import git_commit
 from gslbench.benchmark.harness.runner import needed_sources
-from gslbench.benchmark.harness.signals import interrupt_of, stop_on_signals
+from gslbench.benchmark.harness.signals import stop_on_signals, stopped_signal
 from gslbench.benchmark.harness.store import CSV_NAME, DB_NAME, ResultStore
 from gslbench.benchmark.tuning.report import REPORT_MD, TRIALS_CSV, write_tuning_files
 from gslbench.benchmark.tuning.rules import check_tuning_config
@@ -98,10 +98,9 @@ def tune_command(config: Path, out: Path, budget: int, *, jobs: int | None = Non
         with stop_on_signals():
             return _tune(cfg, cells, budget, execution, out, force, quiet, wait, started)
     except (KeyboardInterrupt, SystemError) as exc:
-        stop = interrupt_of(exc)
-        if stop is None:
+        signum = stopped_signal(exc)
+        if signum is None:
             raise
-        signum = getattr(stop, "signum", signal.SIGINT)
         _say(f"stopped by {signal.Signals(signum).name}: every finished trial's cells are saved in {out / DB_NAME}; "
              "rerun the same command to resume")
         return 128 + signum

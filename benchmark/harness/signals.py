@@ -50,6 +50,13 @@ def _raise(signum: int, frame: Any) -> None:
     raise Stopped(signum)
 
 
+def stopped_signal(exc: BaseException) -> int | None:
+    """The signal number that stopped a run, from the exception that ended it (SIGINT for a plain
+    Ctrl-C); None when ``exc`` is no interrupt (the caller re-raises it)."""
+    stop = interrupt_of(exc)
+    return None if stop is None else getattr(stop, "signum", signal.SIGINT)
+
+
 @contextmanager
 def stop_on_signals() -> Iterator[None]:
     """SIGINT and SIGTERM raise :class:`Stopped` in the main thread while the context lasts.

@@ -198,9 +198,10 @@ class ResultStore:
         return cur.rowcount
 
     @_named_errors
-    def rows(self) -> list[dict[str, Any]]:
-        """Every ``results`` row as a dict, in :data:`EXPORT_ORDER`."""
-        cur = self.con.execute(f"SELECT * FROM results ORDER BY {', '.join(EXPORT_ORDER)}")
+    def rows(self, cell_keys: Sequence[str] | None = None) -> list[dict[str, Any]]:
+        """Every ``results`` row (or those of ``cell_keys``) as a dict, in :data:`EXPORT_ORDER`."""
+        where, args = ("", ()) if cell_keys is None else (f"WHERE cell_key IN ({', '.join('?' * len(cell_keys))})", tuple(cell_keys))
+        cur = self.con.execute(f"SELECT * FROM results {where} ORDER BY {', '.join(EXPORT_ORDER)}", args)
         names = [d[0] for d in cur.description]
         return [dict(zip(names, row)) for row in cur]
 

@@ -115,10 +115,12 @@ def _curve(g: pd.DataFrame) -> pd.Series:
 
 
 def _accuracy_table(groups: list[tuple[str, pd.DataFrame]], ns: list[int]) -> str:
-    table = pd.DataFrame(
-        [[variant, *[_accuracy_cell(g, n) for n in ns], crossing(_curve(g)) if len(_curve(g)) else "every cell failed to train"]
-         for variant, g in groups],
-        columns=["Variant", *[f"N = {n}" for n in ns], "Falls below 90 % at"])
+    records = []
+    for variant, g in groups:
+        curve = _curve(g)
+        records.append([variant, *[_accuracy_cell(g, n) for n in ns],
+                        crossing(curve) if len(curve) else "every cell failed to train"])
+    table = pd.DataFrame(records, columns=["Variant", *[f"N = {n}" for n in ns], "Falls below 90 % at"])
     return table.to_markdown(index=False)
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -65,8 +66,6 @@ def trials_csv(studies: Sequence[MethodStudy]) -> str:
 
 def report_markdown(config: BenchmarkConfig, studies: Sequence[MethodStudy], budget: int, commit: str | None) -> str:
     """The tuning report (module docstring)."""
-    from importlib.metadata import version
-
     dataset = config.to_dict()["dataset"]
     lines = [
         f"# Tuning: {config.title or config.path.name}", "",

@@ -8,14 +8,22 @@ its test sets, drawn from the tuning seeds at the config's test condition, are t
 
 from __future__ import annotations
 
+from typing import Any
+
 from gslbench.datasets.errors import InputError
 from gslbench.methods.base import load_method, method_parameters
 from gslbench.methods.search_space import defaults_outside, outside_constraints
 
-from gslbench.benchmark.harness.config import BenchmarkConfig
+from gslbench.benchmark.harness.config import BenchmarkConfig, MethodEntry
 
 #: the dataset seeds tuning may use; no report uses them
 TUNING_SEEDS = range(90, 100)
+
+
+def searched_space(entry: MethodEntry) -> dict[str, Any]:
+    """The method's declared ``search_space`` less the parameters the entry fixes."""
+    space = getattr(load_method(entry.name), "search_space", {})
+    return {name: dim for name, dim in space.items() if name not in entry.params}
 
 
 def check_tuning_config(config: BenchmarkConfig) -> None:
@@ -55,7 +63,6 @@ def check_tuning_config(config: BenchmarkConfig) -> None:
         if bad:
             raise InputError(f"{where}: [[method]] #{i + 1} ({entry.name}): its search_space is not valid ({bad[0]}); "
                              f"fix the method's search_space (`gslbench check {entry.name}` lists every problem)")
-        space = set(declared) - set(entry.params)
-        if not space:
+        if not searched_space(entry):
             raise InputError(f"{where}: [[method]] #{i + 1} ({entry.name}): nothing to search (the method declares no "
                              "search_space, or the entry fixes all of it); remove the entry or free a parameter")

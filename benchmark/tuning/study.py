@@ -42,6 +42,7 @@ from gslbench.benchmark.harness.config import BenchmarkConfig, MethodEntry
 from gslbench.benchmark.harness.matrix import Cell, expand
 from gslbench.benchmark.harness.store import ResultStore
 from gslbench.benchmark.report.training_failure import is_training_failure, trained_rooms
+from gslbench.benchmark.tuning.rules import searched_space
 from gslbench.benchmark.tuning.space import decode, distributions, encode
 
 #: the sampler of every method's search (Optuna's default sampler; its own defaults otherwise)
@@ -104,12 +105,6 @@ class MethodStudy:
 CellRunner = Callable[[BenchmarkConfig, list[Cell]], None]
 
 
-def searched_space(entry: MethodEntry) -> dict[str, Any]:
-    """The method's declared ``search_space`` less the parameters the entry fixes."""
-    space = getattr(load_method(entry.name), "search_space", {})
-    return {name: dim for name, dim in space.items() if name not in entry.params}
-
-
 def default_inside(space: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any] | None:
     """The searched parameters' defaults, or None if one lies outside its dimension.
 
@@ -138,7 +133,7 @@ def _score(store: ResultStore, cells: list[Cell]) -> tuple[float | None, dict[in
     """Mean ``test`` accuracy over the cells (every dataset of every seed), the mean per seed, the
     first error (None when every cell scored), and how many cells are training failures."""
     keys = {c.key: c.seed for c in cells}
-    rows = {r["cell_key"]: r for r in store.rows() if r["cell_key"] in keys and r["condition"] == "test"}
+    rows = {r["cell_key"]: r for r in store.rows(list(keys)) if r["condition"] == "test"}
     error = next((f"seed {keys[k]}: {r['status']}: {r['error']}" for k, r in rows.items() if r["status"] != "ok"), None)
     accs = {c.key: rows[c.key]["accuracy"] if c.key in rows else None for c in cells}
     failures = sum(r["status"] == "ok" and r["accuracy"] is not None
