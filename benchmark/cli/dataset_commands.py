@@ -122,11 +122,13 @@ def generate_command(config: Path | None, out: Path) -> int:
 
 
 def show_command(room: str, rooms: str = "builtin", config: Path | None = None, seed: int = 0, out: Path | None = None,
-                 buildings: str | None = None, doors: str | None = None, furniture: str | None = None) -> int:
+                 buildings: str | None = None, doors: str | None = None, furniture: str | None = None,
+                 graph: bool = False) -> int:
     """Draw a room, its trajectories, mapped points and character, without and with corruption.
 
     ``room`` may be ``BUILDING[:ROOM]`` (:func:`gslbench.benchmark.cli.show_building.parse_target`):
-    then the building with its rooms numbered, or that room's runs on the building map.
+    then the building with its rooms numbered, or that room's runs on the building map. ``graph``
+    (a whole building only) also draws its room graph, as ``graph.png`` beside the figure.
     """
     from gslbench.benchmark.cli.show_building import parse_target, show_building_command
     from gslbench.benchmark.cli.show_figure import draw_room_figure
@@ -144,8 +146,12 @@ def show_command(room: str, rooms: str = "builtin", config: Path | None = None, 
             if furniture == "none":  # nothing left to move
                 for key in FURNITURE_KEYS:
                     table.pop(key, None)
-        print(f"wrote {show_building_command(*target, table, out)}")
+        for line in show_building_command(*target, table, out, graph=graph):
+            print(line)
         return 0
+    if graph:
+        raise InputError(f"show {room!r}: --graph draws a building's room graph; give BUILDING (a building folder, "
+                         "or a folder name in --buildings)")
 
     spec = read_dataset_spec(config)
     path = draw_room_figure(room, rooms, spec, seed, out)

@@ -88,6 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--doors", choices=("closed", "open"), help="buildings: what the sonar sees (default: the config's, else closed)")
     show.add_argument("--furniture", choices=("none", "drawn", "generated"),
                       help="buildings: the test furniture drawn (default: the config's test_furniture, else none)")
+    show.add_argument("--graph", action="store_true",
+                      help="buildings: also draw the room graph (rooms, doors) on the map, as graph.png beside the figure")
     show.add_argument("--rooms", default="builtin", help='"builtin" or a folder of room files')
     show.add_argument("--config", type=Path, help="take corruption and sonar settings from this config")
     show.add_argument("--seed", type=_non_negative_int, default=0, help="seed of the simulated runs (>= 0)")
@@ -194,7 +196,7 @@ def dispatch(args: argparse.Namespace) -> int:
         from gslbench.benchmark.cli.dataset_commands import show_command
 
         return show_command(args.room, rooms=args.rooms, config=args.config, seed=args.seed, out=args.out,
-                            buildings=args.buildings, doors=args.doors, furniture=args.furniture)
+                            buildings=args.buildings, doors=args.doors, furniture=args.furniture, graph=args.graph)
     if args.command == "methods":
         from gslbench.benchmark.cli.methods_command import methods_command
 
