@@ -27,14 +27,44 @@ class Run:
         Dead-reckoned x, y, heading (rad) of every firing; the first is the start pose.
     point_pose : ndarray of shape (n_points,)
         For each point, the row of ``poses_dr`` of the firing that made it.
+    tour : Tour or None
+        The rooms the robot mapped before this one on its way here, with its odometry between
+        them (``[dataset] tour_rooms`` > 1, issue 23); None for a set without a tour. A
+        single-room method ignores it.
     """
 
     points: np.ndarray
     poses_dr: np.ndarray
     point_pose: np.ndarray
+    tour: "Tour | None" = None
+
+
+@dataclass(frozen=True)
+class Tour:
+    """The earlier rooms of a set's tour, as the robot knows them (issue 23).
+
+    Attributes
+    ----------
+    runs : tuple of Run
+        The runs of the rooms before this set's, oldest first (each without a tour of its own).
+    drives : ndarray of shape (len(runs), 4)
+        The dead-reckoned drive into each next room: drive ``i`` leaves the end of ``runs[i]`` and
+        ends at the start of ``runs[i + 1]`` (the last: of this set). Columns: x, y (metres) and
+        heading change (rad) of the next run's start pose in the frame of the last dead-reckoned
+        pose of the run before, and the odometer's path length (metres).
+    labels : ndarray of shape (len(runs),), int64, or None
+        The rooms of ``runs`` in the split's class order, for training sets only (what a robot
+        is told while it learns); None for test sets.
+    """
+
+    runs: tuple[Run, ...]
+    drives: np.ndarray
+    labels: np.ndarray | None = None
 
 
 _ARRAYS = ("points", "offsets", "point_pose", "poses_true", "poses_dr", "pose_offsets", "labels", "split", "rooms", "images")
+#: arrays stored only when present (simulation checks; tours, issue 23)
+_OPTIONAL = ("points_true", "drive_from", "drives")
 #: the npz entry holding the sha256 of every other entry (:func:`content_checksum`)
 CHECKSUM = "checksum"
 
@@ -90,6 +120,15 @@ class Dataset:
         Where each point would be mapped without corruption: the actual pose, the true range
         R_calc on the transducer axis. For simulation checks (the misplacement of the mapped
         points); stored in the npz as an extra array ``points_true`` when present.
+    drive_from : ndarray of shape (n_sets,), int64, optional
+        Tours (issue 23): the set whose run the robot drove from to start set i (-1: none).
+        Test sets drive from sets of split ``"tour"`` (the earlier rooms of their tours, simulated
+        for them); training sets from other training sets. Stored in the npz when present.
+    drives : ndarray of shape (n_sets, 4), float64, optional
+        The dead-reckoned drive into set i from ``drive_from[i]`` (:class:`Tour`; NaN: none).
+    tour_rooms : int
+        The rooms of a tour, this set's included (1: no tours); :meth:`run` follows
+        ``drive_from`` at most ``tour_rooms - 1`` times.
     """
 
     points: np.ndarray
@@ -104,6 +143,9 @@ class Dataset:
     images: np.ndarray
     spec_json: str
     points_true: np.ndarray | None = None
+    drive_from: np.ndarray | None = None
+    drives: np.ndarray | None = None
+    tour_rooms: int = 1
 
     @property
     def n_sets(self) -> int:
@@ -114,8 +156,30 @@ class Dataset:
         """Indices of the sets of one split (``"train"`` or ``"test"``)."""
         return np.flatnonzero(self.split == split)
 
-    def run(self, i: int) -> Run:
-        """Set ``i`` as a :class:`Run` (points, dead-reckoned poses, local point-to-pose index)."""
+    def run(self, i: int, relabel: np.ndarray | None = None) -> Run:
+        """Set ``i`` as a :class:`Run` (points, dead-reckoned poses, local point-to-pose index).
+
+        With tours, its :class:`Tour`: ``drive_from`` followed back at most ``tour_rooms - 1``
+        times, stopping at a set without a drive or at one already in the tour. ``relabel``
+        (class index -> split label; training splits only) gives the tour its rooms' labels.
+        """
+        run = self._bare_run(i)
+        if self.drive_from is None or self.tour_rooms <= 1:
+            return run
+        chain: list[int] = []
+        j = int(self.drive_from[i])
+        while j >= 0 and len(chain) < self.tour_rooms - 1 and j != i and j not in chain:
+            chain.append(j)
+            j = int(self.drive_from[j])
+        if not chain:
+            return run
+        chain.reverse()
+        drives = self.drives[[*chain[1:], i]]
+        labels = None if relabel is None else relabel[self.labels[chain]]
+        return Run(run.points, run.poses_dr, run.point_pose,
+                   Tour(tuple(self._bare_run(j) for j in chain), np.array(drives, dtype=np.float64), labels))
+
+    def _bare_run(self, i: int) -> Run:
         p0, p1 = self.offsets[i], self.offsets[i + 1]
         q0, q1 = self.pose_offsets[i], self.pose_offsets[i + 1]
         return Run(
@@ -146,8 +210,11 @@ class Dataset:
         arrays = {name: getattr(self, name) for name in _ARRAYS}
         arrays["split"] = arrays["split"].astype("U5")
         arrays["rooms"] = arrays["rooms"].astype(str)
-        if self.points_true is not None:
-            arrays["points_true"] = self.points_true
+        for name in _OPTIONAL:
+            if getattr(self, name) is not None:
+                arrays[name] = getattr(self, name)
+        if self.tour_rooms != 1:
+            arrays["tour_rooms"] = np.array(self.tour_rooms, dtype=np.int64)
         arrays["spec"] = np.array(self.spec_json)
         np.savez_compressed(file, **arrays, **{CHECKSUM: np.array(content_checksum(arrays))})
 
@@ -181,7 +248,9 @@ class Dataset:
         if stored is not None and str(stored) != content_checksum(arrays):
             raise DatasetFileError(path, "checksum mismatch: the file was changed after it was written")
         data = {name: arrays[name] for name in _ARRAYS}
-        return cls(spec_json=str(arrays["spec"]), points_true=arrays.get("points_true"), **data)
+        optional = {name: arrays.get(name) for name in _OPTIONAL}
+        tour_rooms = int(arrays["tour_rooms"]) if "tour_rooms" in arrays else 1
+        return cls(spec_json=str(arrays["spec"]), tour_rooms=tour_rooms, **optional, **data)
 
     def spec_dict(self) -> dict:
         """The generating spec as a dict."""

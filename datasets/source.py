@@ -287,7 +287,8 @@ def dataset_split(data: "Dataset", part: str, withheld: Sequence[str] = (), imag
     classes = tuple(names[i] for i in known)
     if images:
         return Split(labels=labels, classes=classes, images=data.images[index])
-    return Split(labels=labels, classes=classes, runs=[data.run(int(i)) for i in index])
+    tour_labels = relabel if part == "train" else None  # a training tour's rooms are told; a test tour's never
+    return Split(labels=labels, classes=classes, runs=[data.run(int(i), tour_labels) for i in index])
 
 
 # ---------------------------------------------------------------------- registry

@@ -22,6 +22,7 @@ from gslbench.benchmark.report import paper as paper
 from gslbench.benchmark.report import scale as scale
 from gslbench.benchmark.report import sections as sections
 from gslbench.benchmark.report import studies as studies
+from gslbench.benchmark.report import tours as tours
 from gslbench.benchmark.report.context import ReportContext, Section
 from gslbench.benchmark.report.data import load_report_data
 from gslbench.benchmark.report.gallery import samples
@@ -39,6 +40,7 @@ REGISTRY: dict[str, Section] = {
     "floor_plan": floor_plan.floor_plan,
     "robustness": sections.robustness,
     "buildings": buildings.buildings,
+    "tours": tours.tours,
     "disorientation": studies.disorientation,
     "furniture": studies.furniture,
     "unknown_room": studies.unknown_room,
@@ -57,7 +59,7 @@ REGISTRY: dict[str, Section] = {
 #: The report's sections without a ``sections`` list, in order (the paper's join after the summary
 #: and after the studies).
 SECTIONS: list[Section] = [REGISTRY[name] for name in (
-    "headline", "summary", "floor_plan", "robustness", "buildings", "disorientation", "furniture", "unknown_room",
+    "headline", "summary", "floor_plan", "robustness", "buildings", "tours", "disorientation", "furniture", "unknown_room",
     "cost", "confusion", "per_room", "gallery", "missing_failed", "run_facts")]
 
 

@@ -10,6 +10,8 @@
 * ``test_doors = "closed" | "open"`` (default: ``doors``), or a list of both: the test sets'
   doors, the training sets keep ``doors`` (one dataset per pair of values: trained with doors
   closed, tested open, and the reverse);
+* ``tour_rooms = k`` (default 1), or a list (one dataset each): each test set is the last room
+  of a tour through k rooms along the building's doors (:mod:`.tours`, issue 23);
 * ``test_furniture = "none" | "drawn" | "generated"``, or a list (one dataset each; training
   never sees the furniture either way; ``"generated"``: :mod:`.furnish`'s furniture against the
   walls, for maps without ``furnished.png``); the robustness axis ``furniture_drawn = [1]``
@@ -35,7 +37,8 @@ from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 import numpy as np
 
 from gslbench.datasets.buildings.building import building_folders
-from gslbench.datasets.buildings.spec import BUILDING_KEYS, DOORS, FURNITURE_KEYS, SIMULATION_KEYS, TEST_FURNITURE, BuildingsSpec
+from gslbench.datasets.buildings.spec import (BUILDING_KEYS, DOORS, FURNITURE_KEYS, MAX_TOUR_ROOMS, SIMULATION_KEYS, TEST_FURNITURE,
+                                             BuildingsSpec)
 from gslbench.datasets.dataset import Dataset
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.simulator.spec import SONAR_FAULTS
@@ -71,13 +74,15 @@ class BuildingsSource(DataSource):
         Its test furniture settings (one dataset each).
     test_doors : tuple of str or None
         Its test door settings (one dataset each with every door setting; None: the same as ``doors``).
+    tour_rooms : tuple of int
+        Its rooms per tour (one dataset each; issue 23).
     """
 
     name: ClassVar[str] = "buildings"
     keys: ClassVar[tuple[str, ...]] = (*BUILDING_KEYS, "per_building", *[k for k in SIMULATION_KEYS if k != "seed"])
     axes: ClassVar[tuple[str, ...]] = AXES
     columns: ClassVar[dict[str, str]] = {
-        "building": "TEXT", "doors": "TEXT", "test_doors": "TEXT", "test_furniture": "TEXT",
+        "building": "TEXT", "doors": "TEXT", "test_doors": "TEXT", "test_furniture": "TEXT", "tour_rooms": "INTEGER",
         "train_sonar": "REAL", "train_rotation_deg": "REAL", "train_translation": "REAL", "train_corruption_mix": "TEXT",
     }
     class_noun: ClassVar[str] = "room"
@@ -93,6 +98,7 @@ class BuildingsSource(DataSource):
     doors: tuple[str, ...] = ("closed",)
     furniture: tuple[str, ...] = ("none",)
     test_doors: tuple[str | None, ...] = (None,)
+    tour_rooms: tuple[int, ...] = (1,)
 
     # ------------------------------------------------------------------ config
     @classmethod
@@ -133,13 +139,20 @@ class BuildingsSource(DataSource):
         # every listed test furniture is validated: a furniture change must fit each
         for f in furniture_list[1:]:
             BuildingsSpec.from_mapping({**table, "test_furniture": f}, where)
+        tours = table.pop("tour_rooms", 1)
+        tours_list = tours if isinstance(tours, list) else [tours]
+        if not tours_list or len(set(map(str, tours_list))) != len(tours_list):
+            raise InputError(f"{where}.tour_rooms = {tours!r}: must be an integer in [1, {MAX_TOUR_ROOMS}] or a list of distinct ones")
+        for t in tours_list:
+            BuildingsSpec.from_mapping({**table, "test_furniture": furniture_list[0], "tour_rooms": t}, where)
+        table["tour_rooms"] = tours_list[0]
         first = {"test_furniture": furniture_list[0], **({"test_doors": test_doors_list[0]} if test_doors_list[0] else {})}
         spec = BuildingsSpec.from_mapping({**table, **first}, where)
         try:
             building_folders(spec.buildings, spec.select)
         except InputError as exc:
             raise InputError(f"{where}.{exc}") from None
-        return cls(spec, per_building, tuple(doors_list), tuple(furniture_list), tuple(test_doors_list))
+        return cls(spec, per_building, tuple(doors_list), tuple(furniture_list), tuple(test_doors_list), tuple(tours_list))
 
     @property
     def seed(self) -> int:
@@ -151,15 +164,16 @@ class BuildingsSource(DataSource):
         return dataclasses.replace(self, spec=self.spec.replace(simulation=self.spec.simulation.replace(seed=seed)))
 
     def parts(self) -> list["BuildingsSource"]:
-        """One source per dataset: per door setting, test door setting and test furniture, and per
-        building when ``per_building``."""
+        """One source per dataset: per door setting, test door setting, test furniture and rooms per
+        tour, and per building when ``per_building``."""
         names = [p.name for p in building_folders(self.spec.buildings, self.spec.select)]
         groups = [(n,) for n in names] if self.per_building else [tuple(names)]
         return [
             dataclasses.replace(self, spec=self.spec.replace(select=group, doors=doors, test_furniture=furniture,
-                                                             test_doors=None if test in (None, doors) else test),
-                                doors=(doors,), furniture=(furniture,), test_doors=(test,))
-            for doors in self.doors for test in self.test_doors for furniture in self.furniture for group in groups
+                                                             test_doors=None if test in (None, doors) else test, tour_rooms=tour),
+                                doors=(doors,), furniture=(furniture,), test_doors=(test,), tour_rooms=(tour,))
+            for doors in self.doors for test in self.test_doors for furniture in self.furniture for tour in self.tour_rooms
+            for group in groups
         ]
 
     def to_dict(self) -> dict[str, Any]:
@@ -172,6 +186,8 @@ class BuildingsSource(DataSource):
             "test_furniture": list(self.furniture) if len(self.furniture) > 1 else self.furniture[0],
             **({"test_doors": list(self.test_doors) if len(self.test_doors) > 1 else self.test_doors[0]}
                if self.test_doors != (None,) else {}),
+            **({"tour_rooms": list(self.tour_rooms) if len(self.tour_rooms) > 1 else self.tour_rooms[0]}
+               if self.tour_rooms != (1,) else {}),
             "min_room_area_m2": self.spec.min_room_area_m2, "problem_space_m": list(self.spec.problem_space_m), **sim,
             **({"map": self.spec.map} if self.spec.map is not None else {}),
             **({"rooms_from": self.spec.rooms_from, "segmentation": self.spec.segmentation}
@@ -241,7 +257,7 @@ class BuildingsSource(DataSource):
         train, test = sim.train_corruption, sim.test_corruption
         return {
             "building": "+".join(self.spec.select), "doors": self.spec.doors, "test_doors": self.spec.doors_of("test"),
-            "test_furniture": self.spec.test_furniture,
+            "test_furniture": self.spec.test_furniture, "tour_rooms": self.spec.tour_rooms,
             "train_sonar": train.sonar, "train_rotation_deg": train.rotation_deg, "train_translation": train.translation,
             "test_sonar": test.sonar, "test_rotation_deg": test.rotation_deg, "test_translation": test.translation,
             "start_heading_error_deg": sim.start_heading_error_deg,

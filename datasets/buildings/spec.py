@@ -26,7 +26,9 @@ DOORS = ("closed", "open")
 TEST_FURNITURE = ("none", "drawn", "generated")
 #: [dataset] keys of this spec; the simulation keys go to DatasetSpec
 BUILDING_KEYS = ("buildings", "select", "doors", "test_doors", "test_furniture", "min_room_area_m2", "problem_space_m",
-                 "map", "rooms_from", "segmentation")
+                 "map", "rooms_from", "segmentation", "tour_rooms")
+#: the longest tour (rooms) a dataset may ask for (issue 23)
+MAX_TOUR_ROOMS = 10
 #: the room simulator's furniture axes: they move or remove the test sets' furniture (gslbench.datasets.buildings.furnish)
 FURNITURE_KEYS = ("test_furniture_shift_m", "test_furniture_remove")
 #: where the rooms come from: the folder's hand-drawn rooms.png, or an automatic segmentation (issue 24)
@@ -71,6 +73,9 @@ class BuildingsSpec:
         The segmentation method (:data:`gslbench.datasets.buildings.segment.METHODS`).
     test_doors : {"closed", "open"} or None
         What the sonar sees in the test sets (None: :attr:`doors`, which the training sets use).
+    tour_rooms : int
+        Rooms per tour (issue 23, :mod:`gslbench.datasets.buildings.tours`): each test set is the
+        last room of a walk through this many rooms along the building's doors; 1: single rooms.
     """
 
     buildings: str
@@ -84,6 +89,7 @@ class BuildingsSpec:
     rooms_from: str = "rooms.png"
     segmentation: str = "morphological"
     test_doors: str | None = None
+    tour_rooms: int = 1
 
     def doors_of(self, split: str) -> str:
         """The door setting of a split's sets: :attr:`test_doors` for the test split when set, else :attr:`doors`."""
@@ -108,6 +114,8 @@ class BuildingsSpec:
         if self.rooms_from != "rooms.png":
             out["rooms_from"] = self.rooms_from
             out["segmentation"] = self.segmentation
+        if self.tour_rooms != 1:  # issue 23, only when set
+            out["tour_rooms"] = self.tour_rooms
         return out
 
     def canonical_json(self) -> str:
@@ -181,8 +189,12 @@ class BuildingsSpec:
         from gslbench.datasets.buildings.segment import METHODS
 
         method = _one_of(table, "segmentation", METHODS, where)
+        tour = table.get("tour_rooms", 1)
+        if isinstance(tour, bool) or not isinstance(tour, int) or not 1 <= tour <= MAX_TOUR_ROOMS:
+            raise InputError(f"{where}.tour_rooms = {tour!r}: must be an integer in [1, {MAX_TOUR_ROOMS}] (rooms per tour; 1: "
+                             "single rooms), or a list of them")
         return cls(table["buildings"], tuple(select), doors, furniture, float(area), (float(space[0]), float(space[1])), simulation,
-                   map_name, rooms_from, method, None if test_doors == doors else test_doors)
+                   map_name, rooms_from, method, None if test_doors == doors else test_doors, tour)
 
 
 def _one_of(table: Mapping[str, Any], key: str, allowed: tuple[str, ...], where: str) -> str:
