@@ -256,3 +256,43 @@ def test_bad_base_is_refused_in_one_line(params, message):
     with pytest.raises(InputError) as exc:
         TourClassifier(**params).check_params()
     assert str(exc.value).startswith(message) and "\n" not in str(exc.value)
+
+
+# ---------------------------------------------------------------------- through the harness
+@pytest.mark.slow
+def test_a_tour_study_runs_end_to_end_and_reports_equal_terms(corridor, tmp_path):
+    import pandas as pd
+
+    from gslbench.benchmark.cli.main import main
+
+    config = tmp_path / "tours.toml"
+    config.write_text(f"""title = "tours"
+[dataset]
+source = "buildings"
+buildings = "{corridor.parent}"
+select = ["{corridor.name}"]
+tour_rooms = [1, 3]
+train_per_room = 4
+test_per_room = 3
+seeds = [0]
+
+[[method]]
+name = "scancontext"
+
+[[method]]
+name = "tour"
+params = {{base = "scancontext"}}
+
+[execution]
+jobs = 1
+""")
+    assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 0
+    rows = pd.read_csv(tmp_path / "out" / "results.csv")
+    assert sorted(rows["tour_rooms"].unique()) == [1, 3] and (rows["status"] == "ok").all()
+    base = rows[rows["method"] == "scancontext"].set_index("tour_rooms")
+    assert base.loc[1, "y_pred"] == base.loc[3, "y_pred"] and base.loc[1, "y_true"] == base.loc[3, "y_true"]
+    tour = rows[rows["method"] == "tour"].set_index("tour_rooms")
+    assert tour.loc[1, "y_pred"] == base.loc[1, "y_pred"]  # no tour: the base's own predictions
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "## Tours: the room after a walk through several" in report
+    assert "comparisons): identical in every one." in report
