@@ -57,7 +57,7 @@ def _arrays(source: DataSource) -> str:
     for unit in source.needs():
         data = unit.generate()
         arrays = {k: getattr(data, k) for k in ("points", "offsets", "point_pose", "poses_dr", "pose_offsets", "labels",
-                                                 "images")}
+                                                 "images", "drive_from", "drives") if getattr(data, k, None) is not None}
         sums.append(content_checksum(arrays | {"split": data.split.astype("U5"), "rooms": data.rooms.astype(str)}))
     return ",".join(sums)
 

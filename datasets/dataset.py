@@ -153,7 +153,7 @@ class Dataset:
         return len(self.labels)
 
     def indices(self, split: str) -> np.ndarray:
-        """Indices of the sets of one split (``"train"`` or ``"test"``)."""
+        """Indices of the sets of one split (``"train"``, ``"test"``, or ``"tour"``: the earlier rooms of the test tours)."""
         return np.flatnonzero(self.split == split)
 
     def run(self, i: int, relabel: np.ndarray | None = None) -> Run:
@@ -249,6 +249,10 @@ class Dataset:
             raise DatasetFileError(path, "checksum mismatch: the file was changed after it was written")
         data = {name: arrays[name] for name in _ARRAYS}
         optional = {name: arrays.get(name) for name in _OPTIONAL}
+        n_sets = len(data["labels"])
+        tours = [optional[name] is not None for name in ("drive_from", "drives")]
+        if any(tours) and not (all(tours) and optional["drive_from"].shape == (n_sets,) and optional["drives"].shape == (n_sets, 4)):
+            raise DatasetFileError(path, f"tour arrays drive_from and drives must both be present, shaped ({n_sets},) and ({n_sets}, 4)")
         tour_rooms = int(arrays["tour_rooms"]) if "tour_rooms" in arrays else 1
         return cls(spec_json=str(arrays["spec"]), tour_rooms=tour_rooms, **optional, **data)
 

@@ -257,6 +257,9 @@ def _part(raw: Mapping[str, Any], shared: Mapping[str, Any], config_dir: Path, w
                          "one (e.g. per_building = false, a single doors value)")
     if part.withheld:
         raise InputError(f"{where}: withholds classes ({', '.join(part.withheld)}); a pooled part cannot")
+    if getattr(getattr(part, "spec", None), "tour_rooms", 1) != 1:
+        raise InputError(f"{where}.tour_rooms: a pooled part cannot have tours (its tours' rooms would keep the part's "
+                         "own labels); remove tour_rooms, or pool the buildings with per_building = false")
     return part, label
 
 

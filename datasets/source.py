@@ -201,6 +201,13 @@ class DataSource(ABC):
         """
         return {"dataset": {"source": self.name, **self.to_dict(), "seed": self.seed}, "data_key": self.data_key()}
 
+    def seed_source(self) -> "DataSource":
+        """The source whose cell key a cell's ``random_state`` derives from
+        (:meth:`gslbench.benchmark.harness.matrix.Cell.estimator_params`). Default ``self``; a
+        source whose test-only settings leave the training sets as they are (the buildings' tour
+        lengths) returns itself without them, so a model trains with the same seed at each."""
+        return self
+
     # ------------------------------------------------------------------ data
     @abstractmethod
     def generate(self) -> "Dataset":

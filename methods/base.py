@@ -143,6 +143,13 @@ class Method(ClassifierMixin, BaseEstimator):
         validate_params(self.get_params(deep=False), self.parameter_constraints)
 
     @classmethod
+    def seeded_as(cls, name: str, params: dict[str, Any]) -> tuple[str, dict[str, Any], tuple[str, ...]]:
+        """Whose seed a cell of this method gets: ``(method name, params, paired params)`` for
+        :func:`gslbench.benchmark.harness.matrix.paired_seed`. Default: its own (``name``,
+        ``params``, :attr:`paired_params`); a wrapper (``tour``) names the method it wraps."""
+        return name, params, tuple(cls.paired_params)
+
+    @classmethod
     def invalid_reason(cls, params: dict[str, Any]) -> str | None:
         """Why a cell with these params cannot run (the harness then skips it), or ``None``.
 

@@ -20,10 +20,26 @@ room before, :mod:`gslbench.datasets.buildings.tours`):
 * **which room a drive came from**: ``B(a | b) = (N(a, b) + transition_prior) / (N(., b) +
   transition_prior * n_rooms)``, from the training tours' pairs (``N``: drives from ``a`` into
   ``b``), so pairs the training never drove get a small weight, never zero;
-* **how far**: per pair seen in training, a normal on the drive's *feature* (``drive``: the
-  straight-line dead-reckoned displacement, or the odometer's path length) around the pair's mean,
-  with one spread pooled over all pairs (at least ``min_drive_sigma_m``); a pair never seen gets the
-  normal of all training drives.
+* **how far** (``drive``): ``"anchors"`` (the default) turns each drive into the vector between
+  the two rooms' anchors (:func:`anchor_move`) and learns every room's anchor position by least
+  squares over the training drives (``p_b - p_a = v``, per connected group of rooms), so that a
+  pair never driven in training has an expected vector too; the likelihood is a normal around
+  ``p_b - p_a`` with one spread pooled over the training residuals (at least
+  ``min_drive_sigma_m``), mixed with ``move_outlier_weight`` of the normal of all training drives.
+  ``"displacement"`` and ``"path_length"``: one number per drive (the straight-line dead-reckoned
+  displacement, or the odometer's path length), a normal around the pair's training mean with one
+  pooled spread; a pair never seen gets the normal of all training drives. ``"none"``: the room
+  sequence only.
+
+**Our reading of the frames** (``drift_correction``): each run starts in the frame the protocol
+gives every run, north-up as the robot believes it at its start (the single-room methods'
+characters rely on it too; ``start_heading_error_deg`` is its error). With ``drift_correction``
+(the default) the drive's direction is taken in the next run's start frame: the heading the robot
+believed at the end of the drive minus the heading it starts the next run with is the drift of
+the run before and of the drive, and it is taken out. In this benchmark's data that start heading
+is the true one within ``start_heading_error_deg``: the correction uses the per-run north the
+protocol hands the robot. ``drift_correction = False`` (the ablation) turns the drive by the
+believed end heading only, as a robot that keeps one heading belief through the tour would.
 
 ``predict`` gives the likeliest current room (the last of each tour); a set without a tour gets
 the base's own prediction (``decision_function`` is then the calibrated base score, whose
@@ -43,7 +59,7 @@ from scipy.stats import norm
 from gslbench.datasets.dataset import Run
 from gslbench.datasets.errors import InputError
 from gslbench.methods.base import Method, load_method, method_parameters
-from gslbench.methods.constraints import RANDOM_STATE, InstanceOf, Integer, Options, Real
+from gslbench.methods.constraints import RANDOM_STATE, Boolean, InstanceOf, Integer, Options, Real
 from gslbench.methods.search_space import FloatRange
 from gslbench.methods.tour_filter import filter_rooms
 
@@ -89,6 +105,21 @@ def _bare(run: Run) -> Run:
     return Run(run.points, run.poses_dr, run.point_pose)
 
 
+def _finite_scores(scores: np.ndarray) -> np.ndarray:
+    """Scores with each row's non-finite entries replaced: ``+inf`` (a certain room) by the row's
+    top finite score plus 1e6, ``-inf`` or NaN (a room ruled out) by its lowest minus 1e6; a row
+    without a finite score becomes uniform (all 0)."""
+    s = np.asarray(scores, dtype=np.float64)
+    finite = np.isfinite(s)
+    any_finite = finite.any(axis=1, keepdims=True)
+    masked = np.where(finite, s, np.nan)
+    with np.errstate(all="ignore"):
+        top = np.where(any_finite, np.nanmax(np.where(any_finite, masked, 0.0), axis=1, keepdims=True), 0.0)
+        low = np.where(any_finite, np.nanmin(np.where(any_finite, masked, 0.0), axis=1, keepdims=True), 0.0)
+    out = np.where(finite, s, np.where(s == np.inf, top + 1e6, low - 1e6))
+    return np.where(any_finite, out, 0.0)
+
+
 def anchor(run: Run, percentile: float) -> np.ndarray:
     """A run's anchor in its own dead-reckoned frame: the ``percentile`` of its mapped points'
     x and of their y (0: the south-west corner that gross shifting puts at the origin, §4.3)."""
@@ -98,20 +129,20 @@ def anchor(run: Run, percentile: float) -> np.ndarray:
     return np.percentile(points, percentile, axis=0)
 
 
-def anchor_move(before: Run, after: Run, drive: np.ndarray, percentile: float) -> np.ndarray:
+def anchor_move(before: Run, after: Run, drive: np.ndarray, percentile: float, drift_correction: bool = True) -> np.ndarray:
     """The drive from ``before`` into ``after`` as the vector between the two rooms' anchors.
 
-    Both runs' frames are north-up as the robot believes it at their start (the paper's frame of
-    a run, §2.2.2), so the vector ``anchor(after) - anchor(before)`` is about the same for every
-    drive between the same two rooms, whichever runs: the end of ``before`` relative to its
-    anchor, plus the drive turned into ``before``'s frame by its last believed heading, plus the
-    anchor of ``after`` relative to its start.
+    Each run's frame is north-up as the robot believes it at the run's start (the protocol's frame
+    of a run, §2.2.2), so the vector ``anchor(after) - anchor(before)`` is about the same for every
+    drive between the same two rooms, whichever runs: the end of ``before`` relative to its anchor,
+    plus the drive turned north-up, plus the anchor of ``after`` relative to its start. With
+    ``drift_correction`` the drive is turned by the heading the robot starts ``after`` with, minus
+    the drive's believed heading change (module docstring, our reading of the frames); without, by
+    the believed heading at the end of ``before``.
     """
     end = np.asarray(before.poses_dr[-1], dtype=np.float64)
-    # the heading the robot believed at the end of the drive, minus the one it starts the next run
-    # with: the drift of the run before and the drive, taken out of the drive's direction
-    drift = (end[2] + drive[2] - float(after.poses_dr[0, 2]) + np.pi) % (2 * np.pi) - np.pi
-    c, s = np.cos(end[2] - drift), np.sin(end[2] - drift)
+    heading = float(after.poses_dr[0, 2]) - float(drive[2]) if drift_correction else float(end[2])
+    c, s = np.cos(heading), np.sin(heading)
     leg = np.array([c * drive[0] - s * drive[1], s * drive[0] + c * drive[1]])
     return end[:2] - anchor(before, percentile) + leg + anchor(after, percentile) - np.asarray(after.poses_dr[0, :2], dtype=np.float64)
 
@@ -125,8 +156,12 @@ class TourClassifier(Method):
         The registered method whose scores it filters (one without the floor plan).
     base_params : dict or None
         The base's own parameters (None: its defaults).
-    drive : {"displacement", "path_length", "none"}
+    drive : {"anchors", "displacement", "path_length", "none"}
         The drive feature (module docstring); ``"none"``: the room sequence only.
+    anchor_percentile : float
+        A room's anchor: this percentile of its mapped points' x and of their y (:func:`anchor`).
+    drift_correction : bool
+        Take the drive's direction in the next run's start frame (module docstring, our reading).
     folds : int
         Folds of the emission calibration.
     calibration_per_room : int
@@ -137,6 +172,8 @@ class TourClassifier(Method):
         Pseudo-count of every drive pair.
     min_drive_sigma_m : float
         Smallest spread of a pair's drive feature, metres.
+    move_outlier_weight : float
+        ``"anchors"``: the share of the normal of all training drives mixed into a pair's likelihood.
     random_state : int, RandomState or None
         Passed to the base when it takes one.
 
@@ -149,11 +186,13 @@ class TourClassifier(Method):
         The emissions' temperature (1 when the training sets are too few to calibrate).
     log_before_ : ndarray of shape (n_rooms, n_rooms)
         ``log B(a | b)``.
+    room_position_, room_group_ : ndarray of shape (n_rooms, 2) and (n_rooms,)
+        ``"anchors"``: each room's anchor position and its connected group of rooms.
     drive_mean_ : ndarray of shape (n_rooms, n_rooms)
-        Mean drive feature per pair (NaN: never driven in training).
+        ``"displacement"`` and ``"path_length"``: mean drive feature per pair (NaN: never driven in training).
     drive_sigma_ : float
-        The pooled spread of a pair's drive feature.
-    drive_all_ : tuple of float
+        The pooled spread of a pair's drive feature (metres).
+    drive_all_ : tuple
         Mean and spread of every training drive's feature.
     """
 
@@ -162,6 +201,7 @@ class TourClassifier(Method):
         "base_params": [None, InstanceOf(dict, "table")],
         "drive": [Options(*DRIVE_FEATURES)],
         "anchor_percentile": [Real(0.0, 50.0)],
+        "drift_correction": [Boolean()],
         "folds": [Integer(2, 10)],
         "calibration_per_room": [Integer(1, 100)],
         "emission_floor": [Real(0.0, 0.5, closed="neither")],
@@ -178,16 +218,17 @@ class TourClassifier(Method):
         "move_outlier_weight": FloatRange(0.01, 0.5, log=True),
     }
     #: switches that change no draw of the base's training: an ablation pairs them
-    paired_params = ("drive", "anchor_percentile", "emission_floor", "transition_prior", "min_drive_sigma_m", "move_outlier_weight")
+    paired_params = ("drive", "anchor_percentile", "drift_correction", "emission_floor", "transition_prior", "min_drive_sigma_m", "move_outlier_weight")
 
     def __init__(self, base: str = "driftmatch", base_params: dict | None = None, drive: str = "anchors",
-                 anchor_percentile: float = 5.0, folds: int = 4, calibration_per_room: int = 4, emission_floor: float = 1e-3,
+                 anchor_percentile: float = 5.0, drift_correction: bool = True, folds: int = 4, calibration_per_room: int = 4, emission_floor: float = 1e-3,
                  transition_prior: float = 0.1, min_drive_sigma_m: float = 0.25, move_outlier_weight: float = 0.1,
                  random_state: int | np.random.RandomState | None = 0):
         self.base = base
         self.base_params = base_params
         self.drive = drive
         self.anchor_percentile = anchor_percentile
+        self.drift_correction = drift_correction
         self.folds = folds
         self.calibration_per_room = calibration_per_room
         self.emission_floor = emission_floor
@@ -219,6 +260,18 @@ class TourClassifier(Method):
         if reason:
             raise InputError(f"base_params: {reason}")
 
+    @classmethod
+    def seeded_as(cls, name: str, params: dict[str, Any]) -> tuple[str, dict[str, Any], tuple[str, ...]]:
+        """The base's own seed identity: the harness gives a tour cell the ``random_state`` its base
+        would get alone on the same data, which ``tour`` hands to the base (so that at
+        ``tour_rooms = 1`` it predicts as the base's own cell)."""
+        base = params.get("base", method_parameters(cls)["base"])
+        try:
+            base_cls = load_method(base)
+        except KeyError:
+            return super().seeded_as(name, params)
+        return base_cls.seeded_as(base, dict(params.get("base_params") or {}))
+
     def _base_params(self, cls: type) -> dict[str, Any]:
         params = dict(self.base_params or {})
         if "random_state" in method_parameters(cls) and "random_state" not in params:
@@ -245,7 +298,8 @@ class TourClassifier(Method):
             drives.append(np.zeros((0, 4)) if tour is None else np.asarray(tour.drives, dtype=np.float64))
             labels.append(None if tour is None else tour.labels)
             chain = [] if tour is None else [*tour.runs, run]
-            moves.append(np.array([anchor_move(a, b, d, self.anchor_percentile) for a, b, d in zip(chain, chain[1:], drives[-1])])
+            moves.append(np.array([anchor_move(a, b, d, self.anchor_percentile, self.drift_correction)
+                                   for a, b, d in zip(chain, chain[1:], drives[-1])])
                          .reshape(-1, 2))
         return TourSets(own, base.prepare(own), base.prepare(earlier) if earlier else None, np.array(offsets, dtype=np.int64),
                         drives, labels, moves)
@@ -300,8 +354,7 @@ class TourClassifier(Method):
     def _log_emissions(self, X: Any, temperature: float | None = None, scores: np.ndarray | None = None) -> np.ndarray:
         s = self._scores(self.base_, X) if scores is None else scores
         t = self.temperature_ if temperature is None else temperature
-        finite = np.where(np.isfinite(s), s, np.nan)
-        s = np.where(np.isfinite(s), s, np.nanmin(finite, axis=1, keepdims=True) - 1e6)  # a room the base ruled out
+        s = _finite_scores(s)
         log_p = log_softmax(s / t, axis=1)
         eps = self.emission_floor
         return np.logaddexp(np.log1p(-eps) + log_p, np.log(eps / s.shape[1]))
@@ -341,7 +394,7 @@ class TourClassifier(Method):
         pairs: list[tuple[int, int]] = []
         values: list[np.ndarray] = []
         for labels, drives, moves, b in zip(X.labels, X.drives, X.moves, np.searchsorted(self.classes_, y)):
-            if labels is None or len(labels) == 0:
+            if labels is None or len(labels) == 0 or labels[-1] not in self.classes_:  # no tour, or from a withheld room
                 continue
             a = int(np.searchsorted(self.classes_, labels[-1]))  # the drive into this set (each set's own, counted once)
             counts[a, b] += 1

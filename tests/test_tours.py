@@ -143,6 +143,21 @@ def test_an_uncorrupted_drive_is_the_true_motion_in_the_end_pose_frame():
     assert np.allclose(drive, [2.0, -1.0, -np.pi / 2, 3.0])
 
 
+def test_turn_errors_by_reading_of_the_rotation_corruption():
+    """A drive with two turns: ``per_run`` has no turn error (the believed change is the true one);
+    ``accumulate`` keeps every turn's error; ``per_leg``'s first turn replaces the run's last turn error."""
+    end, start = np.array([0.0, 0.0, 0.0]), np.array([2.0, 2.0, np.pi])
+    c, key = Corruption(0.0, 18.0, 0.0), (3, 4)
+    true = dead_reckoned_drive(end, [(2.0, 0.0)], start, Corruption(0.0, 0.0, 0.0), key)
+    assert np.allclose(dead_reckoned_drive(end, [(2.0, 0.0)], start, c, key, "per_run", 0.3), true)
+    acc = dead_reckoned_drive(end, [(2.0, 0.0)], start, c, key, "accumulate")
+    error = (acc[2] - true[2] + np.pi) % (2 * np.pi) - np.pi
+    assert acc[3] == pytest.approx(true[3]) and 0 < abs(error) <= 2 * np.radians(18)
+    leg0 = dead_reckoned_drive(end, [(2.0, 0.0)], start, c, key, "per_leg", 0.0)
+    leg1 = dead_reckoned_drive(end, [(2.0, 0.0)], start, c, key, "per_leg", 0.1)
+    assert leg1[2] == pytest.approx(leg0[2] - 0.1)  # the run's last turn error (+0.1 believed) is replaced
+
+
 def test_a_corrupted_drive_errs_within_the_six_sigma_bounds_and_is_seeded():
     end, start = np.array([0.0, 0.0, 0.0]), np.array([10.0, 0.0, 0.0])
     c = Corruption(0.0, 18.0, 0.10)
@@ -243,6 +258,55 @@ def test_anchor_move_is_the_vector_between_the_two_rooms_anchors():
     # from (0.5, 0.5) + (1, 1) in the world to the next start (4, 1): ahead (north) 0, left (west) -2.5
     drive = np.array([-0.5, -2.5, -np.pi / 2, 3.0])
     assert np.allclose(anchor_move(before, after, drive, 0.0), [3.0, 0.0], atol=1e-9)
+
+
+def test_drift_correction_takes_the_heading_drift_out_of_the_drive():
+    """The run before ended believing it faced 20° left of where it did: its drive, measured in that
+    believed frame, points 20° off. The next run starts north-up; with the correction the vector is
+    the true 3 m east, without it the drive is turned by the wrong end heading."""
+    rng = np.random.default_rng(3)
+    room = _square(2.0, rng)
+    drift = np.radians(20.0)
+    before = Run(room, np.array([[0.0, 0.0, 0.0], [1.0, 1.0, drift]]), np.zeros(len(room), dtype=np.int64))  # truly facing east
+    after = Run(room + [3.0, 0.0] - [4.0, 1.0], np.array([[0.0, 0.0, 0.0]]), np.zeros(len(room), dtype=np.int64))
+    # truly 3 m straight on (east) from (1, 1) to the start (4, 1), no turn: the odometry says 3 m ahead; the robot ends
+    # the drive believing it faces 20°, and starts the next run believing 0 (north-up): the 20° are the drift
+    drive = np.array([3.0, 0.0, 0.0, 3.0])
+    assert np.allclose(anchor_move(before, after, drive, 0.0, drift_correction=True), [3.0, 0.0], atol=1e-9)
+    off = anchor_move(before, after, drive, 0.0, drift_correction=False)
+    assert np.allclose(off, [3.0 * np.cos(drift), 3.0 * np.sin(drift)], atol=1e-9)
+
+
+def test_a_pooled_part_cannot_have_tours(corridor):
+    from gslbench.datasets.pooled import PooledSource
+
+    table = {"source": "pooled", "part": [{"source": "buildings", "buildings": str(corridor.parent), "select": [corridor.name],
+                                            "tour_rooms": 2}]}
+    with pytest.raises(InputError, match=r"tour_rooms: a pooled part cannot have tours"):
+        PooledSource.from_table(table, corridor.parent, "[dataset]")
+
+
+def test_a_seeded_base_trains_with_one_seed_at_every_tour_length_and_inside_tour(corridor, tmp_path):
+    from gslbench.benchmark.harness.config import load_config
+    from gslbench.benchmark.harness.matrix import expand
+    from gslbench.methods.base import load_method
+
+    config = tmp_path / "c.toml"
+    config.write_text(f"""[dataset]
+source = "buildings"
+buildings = "{corridor.parent}"
+select = ["{corridor.name}"]
+tour_rooms = [1, 3]
+seeds = [0]
+[[method]]
+name = "mlp"
+[[method]]
+name = "tour"
+params = {{base = "mlp"}}
+""")
+    seeds = {(c.method, c.source.spec.tour_rooms): c.estimator_params(load_method(c.method))["random_state"]
+             for c in expand(load_config(config))}
+    assert len(seeds) == 4 and len(set(seeds.values())) == 1, seeds
 
 
 @pytest.mark.parametrize("params, message", [

@@ -81,7 +81,7 @@ def summary_table(dataset: Dataset) -> str:
     spec = dataset.spec_dict()
     simulation = spec.get("simulation", spec)  # the buildings source nests the simulator's keys
     rows = []
-    for split in ("train", "test"):
+    for split in ("train", "test", "tour"):  # "tour": the earlier rooms of the test tours (issue 23)
         idx = dataset.indices(split)
         if len(idx) == 0:
             continue
@@ -89,7 +89,7 @@ def summary_table(dataset: Dataset) -> str:
         lit = dataset.images[idx].reshape(len(idx), -1).sum(axis=1)
         dropped = sum(digitize(gross_shift(dataset.cloud(int(i))))[1] for i in idx)
         miss = misplacement(dataset, idx)
-        c = simulation[f"{split}_corruption"]
+        c = simulation[f"{'train' if split == 'train' else 'test'}_corruption"]
         rows.append([
             split, f"{c['sonar']:g} / {c['rotation_deg']:g}° / {c['translation']:g}",
             len(idx), len(idx) // len(dataset.rooms),

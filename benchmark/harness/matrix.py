@@ -80,12 +80,17 @@ class Cell:
 
         The ``random_state`` is :func:`paired_seed`: variants that differ only in the method's
         ``paired_params`` (switches such as the Kohonen's ``prune_dormant``) get the same one, so
-        their difference is the switch's, not the seed's.
+        their difference is the switch's, not the seed's; it derives from the source's
+        :meth:`~gslbench.datasets.source.DataSource.seed_source` (the tour lengths of one dataset
+        share it) and from :meth:`~gslbench.methods.base.Method.seeded_as` (a wrapper gets its
+        base's).
         """
         params = dict(self.params)
         if "random_state" in method_parameters(method_cls) and "random_state" not in params:
-            paired = getattr(method_cls, "paired_params", ())
-            params["random_state"] = paired_seed(self.source, self.method, self.params, paired)
+            seeded = getattr(method_cls, "seeded_as", None)
+            name, own, paired = (seeded(self.method, self.params) if callable(seeded)
+                                 else (self.method, self.params, tuple(getattr(method_cls, "paired_params", ()))))
+            params["random_state"] = paired_seed(self.source.seed_source(), name, own, paired)
         return params
 
 

@@ -106,8 +106,8 @@ def buildings(ctx: ReportContext) -> str | None:
     own = r[r["condition"] == "test"].drop_duplicates("cell_key").set_index("cell_key")["test_furniture"]
     other = r["condition"].isin([FURNISHED, UNFURNISHED]) & (r["test_furniture"] != r["cell_key"].map(own))
     t = _doors_label(r[((r["condition"] == "test") | other) & (r["status"] == "ok") & r["building"].notna()])
-    if "tour_rooms" in t.columns and t["tour_rooms"].nunique() > 1:  # single rooms here; the tours have their section
-        t = t[t["tour_rooms"] == t["tour_rooms"].min()]
+    if "tour_rooms" in t.columns:  # single rooms here (older rows: NULL); the tours have their section
+        t = t[t["tour_rooms"].fillna(1) == 1]
     names = sorted(set(t["building"]))
     conditions = _conditions(t)
     facts, loaded, source = _building_facts(ctx, [n for n in names if "+" not in n])

@@ -34,7 +34,14 @@ def _rows(ctx: ReportContext) -> pd.DataFrame | None:
     if "tour_rooms" not in r.columns or r["tour_rooms"].nunique() < 2:
         return None
     t = r[(r["condition"] == "test") & (r["status"] == "ok") & r["tour_rooms"].notna() & r["building"].notna()]
-    return t.assign(tour_rooms=t["tour_rooms"].astype(int)) if len(t) else None
+    if t.empty:
+        return None
+    t = t.assign(tour_rooms=t["tour_rooms"].astype(int))
+    # one row per (building, variant, k, seed): other dataset settings (doors, test doors, furniture) label the building
+    settings = [c for c in ("doors", "test_doors", "test_furniture") if c in t.columns and t[c].fillna("").nunique() > 1]
+    if settings:
+        t = t.assign(building=t["building"] + " (" + t[settings].fillna("").astype(str).agg(", ".join, axis=1) + ")")
+    return t
 
 
 def tours(ctx: ReportContext) -> str | None:

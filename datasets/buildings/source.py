@@ -202,6 +202,13 @@ class BuildingsSource(DataSource):
             _keys[text] = self.spec.key()
         return _keys[text]
 
+    def seed_source(self) -> "BuildingsSource":
+        """The same dataset with single rooms: the training sets (and so a model's seed) do not
+        depend on the tour length."""
+        if self.spec.tour_rooms == 1:
+            return self
+        return dataclasses.replace(self, spec=self.spec.replace(tour_rooms=1), tour_rooms=(1,))
+
     def cell_payload(self) -> dict[str, Any]:
         """The spec (without its folder path) and the buildings' content key."""
         return {"dataset": self.spec.to_dict(), "buildings": self.data_key()}
@@ -224,7 +231,9 @@ class BuildingsSource(DataSource):
             rooms = [r for b in buildings for r in b.rooms]
             _rooms_seen[where] = (len(rooms), max(float(np.hypot(*r.size_m)) for r in rooms), "+".join(b.name for b in buildings))
         n_rooms, widest, names = _rooms_seen[where]
-        return (SimulationWork(spec.simulation, n_rooms, widest, f"rooms of {names} up to {widest:.1f} m across"),)
+        sim = spec.simulation  # a tour's earlier rooms are test sets too: at most tour_rooms per test set
+        sim = sim.replace(test_per_room=sim.test_per_room * spec.tour_rooms) if spec.tour_rooms > 1 else sim
+        return (SimulationWork(sim, n_rooms, widest, f"rooms of {names} up to {widest:.1f} m across"),)
 
     def at_condition(self, changes: Mapping[str, float]) -> "BuildingsSource":
         """Test sets only, with the axes changed; ``self`` when nothing changes."""

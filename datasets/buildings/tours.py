@@ -56,7 +56,8 @@ def _wrap(a: float) -> float:
 
 
 def dead_reckoned_drive(end: np.ndarray, waypoints: Sequence[tuple[float, float]], start: np.ndarray,
-                        corruption: Corruption, key: tuple[int, ...], rotation_error: str = "accumulate") -> np.ndarray:
+                        corruption: Corruption, key: tuple[int, ...], rotation_error: str = "accumulate",
+                        turn_error_at_end: float = 0.0) -> np.ndarray:
     """The odometry of one drive between two runs (module docstring).
 
     Parameters
@@ -73,6 +74,9 @@ def dead_reckoned_drive(end: np.ndarray, waypoints: Sequence[tuple[float, float]
         The drive's seed words: its turn and leg streams are drawn from ``SeedSequence(key)``.
     rotation_error : str
         A :data:`~gslbench.datasets.simulator.robot.ROTATION_ERROR_MODES` reading of §2.2.2.
+    turn_error_at_end : float
+        The part of the run before's heading error (believed minus actual, rad) that its turns
+        made, at its end: under ``"per_leg"`` the drive's first turn replaces it.
 
     Returns
     -------
@@ -97,7 +101,7 @@ def dead_reckoned_drive(end: np.ndarray, waypoints: Sequence[tuple[float, float]
             if rotation_error == "accumulate":
                 believed = _wrap(believed + turn - error)
             elif rotation_error == "per_leg":  # this turn's error replaces the last one's
-                believed = _wrap(target - float(end[2]) - error)
+                believed = _wrap(target - float(end[2]) - error - turn_error_at_end)
             else:  # per_run: the heading error never changes
                 believed = _wrap(target - float(end[2]))
             turns += 1
@@ -190,8 +194,11 @@ def tour_dataset(spec: BuildingsSpec, splits: Sequence[str], buildings: list[Bui
 
     def drive(before: int, after: int, a: int, b: int, key: tuple[int, ...], corruption: Corruption) -> None:
         drive_from[after] = before
-        drives[after] = dead_reckoned_drive(runs[before][2].poses_true[-1], plan.doors(a, b), runs[after][2].poses_true[0],
-                                            corruption, key, sim.rotation_error)
+        run = runs[before][2]
+        heading_error = run.poses_dr[:, 2] - run.poses_true[:, 2]
+        turned = _wrap(float(heading_error[-1] - heading_error[0]))  # the start error excluded
+        drives[after] = dead_reckoned_drive(run.poses_true[-1], plan.doors(a, b), runs[after][2].poses_true[0],
+                                            corruption, key, sim.rotation_error, turned)
 
     if "train" in splits:
         for c in range(len(names)):
