@@ -170,32 +170,43 @@ def _confusion(ctx: ReportContext, t: pd.DataFrame, building: str, variant: str,
     g = g[g["y_true"].notna() & g["y_pred"].notna()]
     if g.empty:
         return ""
-    rooms = [r.split("/")[-1].removeprefix("room-") for r in json.loads(g["rooms"].iloc[0])]
-    counts = np.zeros((len(rooms), len(rooms)), dtype=np.int64)
-    for yt, yp in zip(g["y_true"], g["y_pred"]):
-        np.add.at(counts, (np.asarray(json.loads(yt), int), np.asarray(json.loads(yp), int)), 1)
+    rooms, counts = room_confusion(g)
 
     def draw(path: Path) -> None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        size = max(5.0, 0.16 * len(rooms) + 2)
-        fig, ax = plt.subplots(figsize=(size, size))
-        ax.imshow(counts, cmap="Blues")
-        ax.set_xticks(range(len(rooms)), rooms, fontsize=6, rotation=90)
-        ax.set_yticks(range(len(rooms)), rooms, fontsize=6)
-        ax.set_xlabel("predicted room")
-        ax.set_ylabel("true room")
-        ax.set_title(f"{building}: {variant} ({label})", fontsize=9)
-        fig.tight_layout()
-        atomic_write(path, lambda f: fig.savefig(f, dpi=100, format="png", metadata={"Software": None}), path.parent)
-        plt.close(fig)
+        draw_confusion(path, counts, rooms, f"{building}: {variant} ({label})")
 
     caption = (f"Hardest building: {md_text(building)} (the lowest best-method accuracy at {label}); confusion matrix of its best "
                f"method {md_text(variant)}, test sets summed over seeds; rows true room, columns predicted room (room numbers).")
     return "### Hardest building\n\n" + ctx.figure(safe_file_name(f"buildings_confusion_{building}", ".png"), caption, draw)
+
+
+def room_confusion(g: pd.DataFrame) -> tuple[list[str], np.ndarray]:
+    """The room numbers and the confusion counts (rows true, columns predicted) of result rows of one classification."""
+    rooms = [r.split("/")[-1].removeprefix("room-") for r in json.loads(g["rooms"].iloc[0])]
+    counts = np.zeros((len(rooms), len(rooms)), dtype=np.int64)
+    for yt, yp in zip(g["y_true"], g["y_pred"]):
+        np.add.at(counts, (np.asarray(json.loads(yt), int), np.asarray(json.loads(yp), int)), 1)
+    return rooms, counts
+
+
+def draw_confusion(path: Path, counts: np.ndarray, rooms: list[str], title: str) -> None:
+    """Draw a confusion matrix of rooms into ``path`` (png, through the safe write layer)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    size = max(5.0, 0.16 * len(rooms) + 2)
+    fig, ax = plt.subplots(figsize=(size, size))
+    ax.imshow(counts, cmap="Blues")
+    ax.set_xticks(range(len(rooms)), rooms, fontsize=6, rotation=90)
+    ax.set_yticks(range(len(rooms)), rooms, fontsize=6)
+    ax.set_xlabel("predicted room")
+    ax.set_ylabel("true room")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    atomic_write(path, lambda f: fig.savefig(f, dpi=100, format="png", metadata={"Software": None}), path.parent)
+    plt.close(fig)
 
 
 def _gallery(ctx: ReportContext, loaded: dict, source, building: str) -> str:

@@ -11,17 +11,15 @@ confusion after 1 and after 3 rooms; and the cost per tour.
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from gslbench.benchmark.report.buildings import accuracy_cell
+from gslbench.benchmark.report.buildings import accuracy_cell, draw_confusion, room_confusion
 from gslbench.benchmark.report.context import ReportContext
 from gslbench.benchmark.report.regimes import with_floor_plan
 from gslbench.benchmark.report.tables import md_text
-from gslbench.datasets.safe_io import atomic_write, safe_file_name
+from gslbench.datasets.safe_io import safe_file_name
 
 #: the targets of issue 23: (tour length, accuracy) the best method without the floor plan reaches in every building
 TARGETS = ((3, 0.99), (5, 0.995))
@@ -154,34 +152,12 @@ def _confusions(ctx: ReportContext, t: pd.DataFrame, building: str, variant: str
         g = g[g["y_true"].notna() & g["y_pred"].notna()]
         if g.empty:
             continue
-        rooms = [r.split("/")[-1].removeprefix("room-") for r in json.loads(g["rooms"].iloc[0])]
-        counts = np.zeros((len(rooms), len(rooms)), dtype=np.int64)
-        for yt, yp in zip(g["y_true"], g["y_pred"]):
-            np.add.at(counts, (np.asarray(json.loads(yt), int), np.asarray(json.loads(yp), int)), 1)
+        rooms, counts = room_confusion(g)
         out.append(ctx.figure(safe_file_name(f"tours_confusion_{building}_k{k}", ".png"),
                               f"{md_text(building)}, {md_text(variant)}, after {k} room{'s' if k > 1 else ''}: "
                               f"{np.trace(counts)} of {counts.sum()} test sets right.",
-                              lambda path, c=counts, r=rooms, k=k: _draw_confusion(path, c, r, f"{building}: {variant}, k = {k}")))
+                              lambda path, c=counts, r=rooms, k=k: draw_confusion(path, c, r, f"{building}: {variant}, k = {k}")))
     return "\n\n".join(out)
-
-
-def _draw_confusion(path: Path, counts: np.ndarray, rooms: list[str], title: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    size = max(5.0, 0.16 * len(rooms) + 2)
-    fig, ax = plt.subplots(figsize=(size, size))
-    ax.imshow(counts, cmap="Blues")
-    ax.set_xticks(range(len(rooms)), rooms, fontsize=6, rotation=90)
-    ax.set_yticks(range(len(rooms)), rooms, fontsize=6)
-    ax.set_xlabel("predicted room")
-    ax.set_ylabel("true room")
-    ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    atomic_write(path, lambda f: fig.savefig(f, dpi=100, format="png", metadata={"Software": None}), path.parent)
-    plt.close(fig)
 
 
 def _cost(t: pd.DataFrame, variants: list[str], lengths: list[int]) -> str:
