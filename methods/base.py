@@ -96,6 +96,9 @@ class Method(ClassifierMixin, BaseEstimator):
     search_space : dict
         ``{parameter: IntRange | FloatRange | Choice}``: what a tuning study searches
         (:mod:`gslbench.methods.search_space`); optional, inside :attr:`parameter_constraints`.
+    reads_tours : bool
+        Whether the method reads a run's :class:`~gslbench.datasets.dataset.Tour` (issue 23): the
+        report's tours section checks that every other method predicts alike at every tour length.
     paired_params : tuple of str
         The *switches*: parameters that do not change the random draws of training (e.g. a
         recall-time search, or pruning after training). Variants of a cell that differ only in
@@ -107,6 +110,7 @@ class Method(ClassifierMixin, BaseEstimator):
     search_space: ClassVar[Mapping[str, Any]] = {}
     runtime_imports: ClassVar[tuple[str, ...]] = ()
     knows: ClassVar[frozenset[str]] = frozenset()
+    reads_tours: ClassVar[bool] = False
     paired_params: ClassVar[tuple[str, ...]] = ()
 
     def prepare(self, runs: Sequence[Run]) -> Any:

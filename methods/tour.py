@@ -210,6 +210,7 @@ class TourClassifier(Method):
         "move_outlier_weight": [Real(0.0, 1.0, closed="neither")],
         "random_state": [*RANDOM_STATE],
     }
+    reads_tours = True
     #: what a tuning study searches (defaults inside; docs/reference/defaults.md)
     search_space = {
         "transition_prior": FloatRange(0.01, 2.0, log=True),

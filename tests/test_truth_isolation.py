@@ -13,7 +13,7 @@ import numpy as np
 import gslbench.benchmark.harness.runner as runner
 from gslbench.benchmark.harness.matrix import Cell, cell_key
 from gslbench.benchmark.harness.runner import conditions, run_cell
-from gslbench.datasets.dataset import Run
+from gslbench.datasets.dataset import Run, Tour
 from gslbench.datasets.cache import DatasetCache, forget
 from gslbench.datasets.simulator.source import RoomsSource
 from gslbench.datasets.simulator.spec import DatasetSpec
@@ -49,7 +49,11 @@ def test_the_runner_hands_methods_runs_only(tmp_path, monkeypatch):
     assert rows[0]["status"] == "ok", rows[0]["error"]
     assert len(Inspector.seen) == SPEC.train_per_room * 10 + SPEC.test_per_room * 10
     assert all(type(r) is Run for r in Inspector.seen)
-    assert [f.name for f in dataclasses.fields(Run)] == ["points", "poses_dr", "point_pose"]
+    # a run is what the robot knows: its mapped points, dead-reckoned poses and, with tours (issue 23), the
+    # runs of the rooms before it, the dead-reckoned drives and (training only) the rooms it was told
+    assert [f.name for f in dataclasses.fields(Run)] == ["points", "poses_dr", "point_pose", "tour"]
+    assert [f.name for f in dataclasses.fields(Tour)] == ["runs", "drives", "labels"]
+    assert all(r.tour is None for r in Inspector.seen)  # the rooms source has no tours
 
 
 def test_the_workers_dataset_holds_no_true_poses_or_points(tmp_path):

@@ -19,3 +19,11 @@ def knows_floor_plan(method: str) -> bool:
 def with_floor_plan(table: pd.DataFrame) -> pd.Series:
     """Which rows of a table with a ``method`` column belong to methods that know the floor plan."""
     return table["method"].map(knows_floor_plan).astype(bool) if len(table) else pd.Series(dtype=bool, index=table.index)
+
+
+def reads_tours(method: str) -> bool:
+    """Whether a method declares it reads a run's tour (``reads_tours``, issue 23; unloadable: no)."""
+    try:
+        return bool(getattr(load_method(method), "reads_tours", False))
+    except Exception:  # noqa: BLE001 -- a method missing here is reported as missing elsewhere
+        return False

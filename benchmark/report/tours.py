@@ -17,7 +17,7 @@ import pandas as pd
 
 from gslbench.benchmark.report.buildings import accuracy_cell, draw_confusion, room_confusion
 from gslbench.benchmark.report.context import ReportContext
-from gslbench.benchmark.report.regimes import with_floor_plan
+from gslbench.benchmark.report.regimes import reads_tours, with_floor_plan
 from gslbench.benchmark.report.tables import md_text
 from gslbench.datasets.safe_io import safe_file_name
 
@@ -52,7 +52,7 @@ def tours(ctx: ReportContext) -> str | None:
     variants = [v for v in ctx.best["variant"] if v in set(t["variant"])] if not ctx.best.empty else sorted(set(t["variant"]))
     variants += sorted(set(t["variant"]) - set(variants))
     plan = set(t.loc[with_floor_plan(t), "variant"])
-    tour_variants = [v for v in variants if t.loc[t["variant"] == v, "method"].iloc[0] == "tour"]
+    tour_variants = [v for v in variants if reads_tours(str(t.loc[t["variant"] == v, "method"].iloc[0]))]
     seeds = sorted(set(t["seed"]))
     ci = ("mean ± 95 % Student-t half-width over seeds" if len(seeds) > 1
           else "accuracy [95 % Wilson interval over the building's test sets], one seed")
