@@ -268,6 +268,16 @@ class DataSource(ABC):
         return None
 
 
+def index_in_class(labels: np.ndarray) -> np.ndarray:
+    """Each set's index among the sets of its class, in set order (the run number ``j`` of a room)."""
+    labels = np.asarray(labels)
+    index = np.zeros(len(labels), dtype=np.int64)
+    for label in np.unique(labels):
+        where = np.flatnonzero(labels == label)
+        index[where] = np.arange(len(where))
+    return index
+
+
 def dataset_split(data: "Dataset", part: str, withheld: Sequence[str] = (), images: bool = False) -> Split:
     """The ``part`` sets of a dataset, without the withheld classes' training sets.
 

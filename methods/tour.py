@@ -14,7 +14,7 @@ room before, :mod:`gslbench.datasets.buildings.tours`):
 * **emissions**: ``softmax(score / T)`` of the base's scores, mixed with ``emission_floor`` of a
   uniform (so that one bad room cannot rule out the truth), ``T`` chosen by cross-validation
   over the training sets as the unknown-room threshold is
-  (:func:`gslbench.benchmark.harness.operating_point.fold_of`: run ``j`` of a room in fold
+  (:func:`gslbench.benchmark.harness.operating_point.fold_of`'s rule: run ``j`` of a room in fold
   ``j mod folds``; a fold model fitted on the other folds scores the held-out runs with
   ``j < calibration_per_room``; ``T`` minimizes their negative log-likelihood);
 * **which room a drive came from**: ``B(a | b) = (N(a, b) + transition_prior) / (N(., b) +
@@ -48,6 +48,7 @@ argmax is the base's: tour_rooms = 1 reproduces the base, the tests check it).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -58,6 +59,7 @@ from scipy.stats import norm
 
 from gslbench.datasets.dataset import Run
 from gslbench.datasets.errors import InputError
+from gslbench.datasets.source import index_in_class
 from gslbench.methods.base import Method, load_method, method_parameters
 from gslbench.methods.constraints import RANDOM_STATE, Boolean, InstanceOf, Integer, Options, Real
 from gslbench.methods.search_space import FloatRange
@@ -89,7 +91,8 @@ class TourSets:
     labels : list of ndarray or None
         Each set's told earlier rooms (training tours), else None.
     moves : list of ndarray
-        Each set's drives as anchor-to-anchor vectors (:func:`anchor_move`), shape (n_earlier, 2).
+        ``drive = "anchors"``: each set's drives as anchor-to-anchor vectors (:func:`anchor_move`),
+        shape (n_earlier, 2); else zeros of that shape (unused).
     """
 
     runs: list[Run]
@@ -101,23 +104,20 @@ class TourSets:
     moves: list[np.ndarray]
 
 
-def _bare(run: Run) -> Run:
-    return Run(run.points, run.poses_dr, run.point_pose)
-
-
 def _finite_scores(scores: np.ndarray) -> np.ndarray:
     """Scores with each row's non-finite entries replaced: ``+inf`` (a certain room) by the row's
     top finite score plus 1e6, ``-inf`` or NaN (a room ruled out) by its lowest minus 1e6; a row
     without a finite score becomes uniform (all 0)."""
     s = np.asarray(scores, dtype=np.float64)
     finite = np.isfinite(s)
-    any_finite = finite.any(axis=1, keepdims=True)
-    masked = np.where(finite, s, np.nan)
-    with np.errstate(all="ignore"):
-        top = np.where(any_finite, np.nanmax(np.where(any_finite, masked, 0.0), axis=1, keepdims=True), 0.0)
-        low = np.where(any_finite, np.nanmin(np.where(any_finite, masked, 0.0), axis=1, keepdims=True), 0.0)
-    out = np.where(finite, s, np.where(s == np.inf, top + 1e6, low - 1e6))
-    return np.where(any_finite, out, 0.0)
+    out = np.zeros_like(s)
+    rows = finite.any(axis=1)
+    if rows.any():
+        kept, ok = s[rows], finite[rows]
+        top = np.nanmax(np.where(ok, kept, np.nan), axis=1, keepdims=True)
+        low = np.nanmin(np.where(ok, kept, np.nan), axis=1, keepdims=True)
+        out[rows] = np.where(ok, kept, np.where(kept == np.inf, top + 1e6, low - 1e6))
+    return out
 
 
 def anchor(run: Run, percentile: float) -> np.ndarray:
@@ -188,6 +188,8 @@ class TourClassifier(Method):
         ``log B(a | b)``.
     room_position_, room_group_ : ndarray of shape (n_rooms, 2) and (n_rooms,)
         ``"anchors"``: each room's anchor position and its connected group of rooms.
+    expected_move_, same_group_ : ndarray of shape (n_rooms, n_rooms, 2) and (n_rooms, n_rooms)
+        ``"anchors"``: ``p_b - p_a`` of each pair ``[a, b]``, and whether ``a`` and ``b`` share a group.
     drive_mean_ : ndarray of shape (n_rooms, n_rooms)
         ``"displacement"`` and ``"path_length"``: mean drive feature per pair (NaN: never driven in training).
     drive_sigma_ : float
@@ -288,7 +290,7 @@ class TourClassifier(Method):
         """The base's ``prepare`` of each set's own run, and of the test tours' earlier runs."""
         self.check_params()  # the base is built from the parameters
         base = self._new_base()
-        own = [_bare(r) for r in runs]
+        own = [dataclasses.replace(r, tour=None) for r in runs]
         earlier: list[Run] = []
         offsets, drives, labels, moves = [0], [], [], []
         for run in runs:
@@ -298,10 +300,12 @@ class TourClassifier(Method):
             offsets.append(len(earlier))
             drives.append(np.zeros((0, 4)) if tour is None else np.asarray(tour.drives, dtype=np.float64))
             labels.append(None if tour is None else tour.labels)
-            chain = [] if tour is None else [*tour.runs, run]
-            moves.append(np.array([anchor_move(a, b, d, self.anchor_percentile, self.drift_correction)
-                                   for a, b, d in zip(chain, chain[1:], drives[-1])])
-                         .reshape(-1, 2))
+            if tour is not None and self.drive == "anchors":
+                chain = [*tour.runs, run]
+                moves.append(np.array([anchor_move(a, b, d, self.anchor_percentile, self.drift_correction)
+                                       for a, b, d in zip(chain, chain[1:], drives[-1])]).reshape(-1, 2))
+            else:  # no anchors to compute: one unused row per drive
+                moves.append(np.zeros((len(drives[-1]), 2)))
         return TourSets(own, base.prepare(own), base.prepare(earlier) if earlier else None, np.array(offsets, dtype=np.int64),
                         drives, labels, moves)
 
@@ -362,9 +366,7 @@ class TourClassifier(Method):
 
     def _calibrate(self, runs: list[Run], y: np.ndarray) -> float:
         """The temperature that makes the held-out training scores likeliest (module docstring)."""
-        from gslbench.benchmark.harness.operating_point import fold_of
-
-        position = fold_of(y, 10**9)  # each run's index among its room's runs
+        position = index_in_class(y)
         folds = min(self.folds, int(np.bincount(np.searchsorted(self.classes_, y)).min()))
         if folds < 2 or len(self.classes_) < 2:
             return 1.0
@@ -393,20 +395,20 @@ class TourClassifier(Method):
         n = len(self.classes_)
         counts = np.zeros((n, n))
         pairs: list[tuple[int, int]] = []
-        values: list[np.ndarray] = []
+        last: list[tuple[np.ndarray, np.ndarray]] = []  # each training set's own drive into it, and its anchor move
         for labels, drives, moves, b in zip(X.labels, X.drives, X.moves, np.searchsorted(self.classes_, y)):
             if labels is None or len(labels) == 0 or labels[-1] not in self.classes_:  # no tour, or from a withheld room
                 continue
-            a = int(np.searchsorted(self.classes_, labels[-1]))  # the drive into this set (each set's own, counted once)
+            a = int(np.searchsorted(self.classes_, labels[-1]))  # counted once: the drive into this set
             counts[a, b] += 1
             pairs.append((a, int(b)))
-            values.append(moves[-1] if self.drive == "anchors" else np.array([self._feature(drives[-1])]))
+            last.append((drives[-1], moves[-1]))
         alpha = self.transition_prior
         self.log_before_ = np.log(counts + alpha) - np.log(counts.sum(axis=0, keepdims=True) + alpha * n)
         if self.drive == "anchors":
-            self._learn_anchors(n, pairs, values)
-        else:
-            self._learn_distances(n, pairs, [float(v[0]) for v in values])
+            self._learn_anchors(n, pairs, [move for _, move in last])
+        elif self.drive != "none":
+            self._learn_distances(n, pairs, [self._feature(drive) for drive, _ in last])
 
     def _learn_distances(self, n: int, pairs: list[tuple[int, int]], values: list[float]) -> None:
         """Per pair, the mean drive feature; one spread pooled over the pairs."""
@@ -442,6 +444,8 @@ class TourClassifier(Method):
             design[len(pairs) + g, int(np.flatnonzero(group == g)[0])] = 1.0
         target = np.vstack([v, np.zeros((n_groups, 2))])
         self.room_position_ = np.linalg.lstsq(design, target, rcond=None)[0]
+        self.expected_move_ = self.room_position_[None, :, :] - self.room_position_[:, None, :]  # [a, b] = p_b - p_a
+        self.same_group_ = group[:, None] == group[None, :]
         residuals = v - (self.room_position_[b_idx] - self.room_position_[a_idx])
         dof = 2 * (len(pairs) - (n - n_groups))
         spread = float(np.sqrt(np.sum(np.square(residuals)) / dof)) if dof > 0 else 0.0
@@ -454,13 +458,11 @@ class TourClassifier(Method):
         if self.drive == "none":
             return self.log_before_
         if self.drive == "anchors":
-            expected = self.room_position_[None, :, :] - self.room_position_[:, None, :]  # [a, b] = p_b - p_a
-            seen = norm.logpdf(move, expected, self.drive_sigma_).sum(axis=2)
+            seen = norm.logpdf(move, self.expected_move_, self.drive_sigma_).sum(axis=2)
             mean, spread = self.drive_all_
             unseen = float(norm.logpdf(move, mean, spread).sum())
-            same = self.room_group_[:, None] == self.room_group_[None, :]
             w = self.move_outlier_weight  # a drive the anchors explain badly (drift) stays possible
-            return self.log_before_ + np.where(same, np.logaddexp(np.log1p(-w) + seen, np.log(w) + unseen), unseen)
+            return self.log_before_ + np.where(self.same_group_, np.logaddexp(np.log1p(-w) + seen, np.log(w) + unseen), unseen)
         f = self._feature(drive)
         seen = norm.logpdf(f, self.drive_mean_, self.drive_sigma_)
         unseen = float(norm.logpdf(f, *self.drive_all_))

@@ -249,6 +249,27 @@ def test_without_a_tour_the_tour_method_predicts_as_its_base(datasets):
     assert np.array_equal(tour.predict(tour.prepare(test.runs)), base.predict(base.prepare(test.runs)))
 
 
+def test_non_finite_scores_keep_their_order_and_a_row_without_any_is_uniform():
+    from gslbench.methods.tour import _finite_scores
+
+    got = _finite_scores(np.array([[1.0, -np.inf, 3.0], [np.inf, 0.0, 2.0], [np.nan, -np.inf, np.inf * 0]]))
+    assert got[0, 1] < got[0, 0] < got[0, 2] and got[1, 0] > got[1, 2] > got[1, 1]
+    assert np.array_equal(got[2], np.zeros(3)) and np.isfinite(got).all()
+
+
+@pytest.mark.parametrize("drive", ["anchors", "displacement", "path_length", "none"])
+def test_every_drive_feature_filters_a_tour_of_three(datasets, drive):
+    data = datasets[3]
+    train, test = dataset_split(data, "train"), dataset_split(data, "test")
+    tour = TourClassifier(base="scancontext", drive=drive)
+    X = tour.prepare(test.runs)
+    assert [len(m) for m in X.moves] == [len(d) for d in X.drives]  # one row per drive, whatever the feature
+    tour.fit(tour.prepare(train.runs), train.labels)
+    posterior = tour.decision_function(X)
+    assert posterior.shape == (len(test.runs), len(data.rooms)) and np.allclose(np.exp(posterior).sum(axis=1), 1.0)
+    assert set(tour.predict(X)) <= set(train.labels)
+
+
 def test_anchor_move_is_the_vector_between_the_two_rooms_anchors():
     """Two runs of rooms 3 m apart, mapped without drift: whatever the poses, the vector is 3 m east."""
     rng = np.random.default_rng(2)
@@ -286,24 +307,38 @@ def test_a_pooled_part_cannot_have_tours(corridor):
         PooledSource.from_table(table, corridor.parent, "[dataset]")
 
 
+def _tour_config(tmp_path: Path, corridor: Path, base: str) -> Path:
+    """A config of the corridor building at tour lengths 1 and 3: ``base`` alone and ``tour`` on it."""
+    config = tmp_path / "tours.toml"
+    config.write_text(f"""title = "tours"
+[dataset]
+source = "buildings"
+buildings = "{corridor.parent}"
+select = ["{corridor.name}"]
+tour_rooms = [1, 3]
+train_per_room = 4
+test_per_room = 3
+seeds = [0]
+
+[[method]]
+name = "{base}"
+
+[[method]]
+name = "tour"
+params = {{base = "{base}"}}
+
+[execution]
+jobs = 1
+""")
+    return config
+
+
 def test_a_seeded_base_trains_with_one_seed_at_every_tour_length_and_inside_tour(corridor, tmp_path):
     from gslbench.benchmark.harness.config import load_config
     from gslbench.benchmark.harness.matrix import expand
     from gslbench.methods.base import load_method
 
-    config = tmp_path / "c.toml"
-    config.write_text(f"""[dataset]
-source = "buildings"
-buildings = "{corridor.parent}"
-select = ["{corridor.name}"]
-tour_rooms = [1, 3]
-seeds = [0]
-[[method]]
-name = "mlp"
-[[method]]
-name = "tour"
-params = {{base = "mlp"}}
-""")
+    config = _tour_config(tmp_path, corridor, "mlp")
     seeds = {(c.method, c.source.spec.tour_rooms): c.estimator_params(load_method(c.method))["random_state"]
              for c in expand(load_config(config))}
     assert len(seeds) == 4 and len(set(seeds.values())) == 1, seeds
@@ -329,27 +364,7 @@ def test_a_tour_study_runs_end_to_end_and_reports_equal_terms(corridor, tmp_path
 
     from gslbench.benchmark.cli.main import main
 
-    config = tmp_path / "tours.toml"
-    config.write_text(f"""title = "tours"
-[dataset]
-source = "buildings"
-buildings = "{corridor.parent}"
-select = ["{corridor.name}"]
-tour_rooms = [1, 3]
-train_per_room = 4
-test_per_room = 3
-seeds = [0]
-
-[[method]]
-name = "scancontext"
-
-[[method]]
-name = "tour"
-params = {{base = "scancontext"}}
-
-[execution]
-jobs = 1
-""")
+    config = _tour_config(tmp_path, corridor, "scancontext")
     assert main(["run", str(config), "--out", str(tmp_path / "out")]) == 0
     rows = pd.read_csv(tmp_path / "out" / "results.csv")
     assert sorted(rows["tour_rooms"].unique()) == [1, 3] and (rows["status"] == "ok").all()

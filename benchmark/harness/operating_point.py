@@ -16,7 +16,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from gslbench.datasets.source import Split
+from gslbench.datasets.source import Split, index_in_class
 
 #: folds of the training runs (4: each fold model sees 12 of 16 runs per room)
 FOLDS = 4
@@ -32,11 +32,7 @@ def _subset(split: Split, mask: np.ndarray) -> Split:
 
 def fold_of(labels: np.ndarray, folds: int) -> np.ndarray:
     """The fold of each training set: its index among its room's sets, modulo ``folds``."""
-    fold = np.zeros(len(labels), dtype=np.int64)
-    for label in np.unique(labels):
-        where = np.flatnonzero(labels == label)
-        fold[where] = np.arange(len(where)) % folds
-    return fold
+    return index_in_class(labels) % folds
 
 
 def acceptance_threshold(scores: np.ndarray, acceptance: float = ACCEPTANCE) -> float:

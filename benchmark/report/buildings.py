@@ -46,6 +46,14 @@ FURNISHED = "robustness:furniture_drawn=1"
 UNFURNISHED = "robustness:furniture_drawn=0"
 
 
+def interval_text(t: pd.DataFrame) -> str:
+    """What :func:`accuracy_cell`'s intervals are over, and the seeds of ``t``."""
+    seeds = sorted(set(t["seed"]))
+    ci = ("mean ± 95 % Student-t half-width over seeds" if len(seeds) > 1
+          else "accuracy [95 % Wilson interval over the building's test sets], one seed")
+    return f"{ci}; seeds {', '.join(map(str, seeds))}"
+
+
 def accuracy_cell(g: pd.DataFrame) -> str:
     """``mean ± CI`` in percent over seeds, or ``acc [low, high]`` (Wilson) for one seed."""
     if g.empty:
@@ -118,10 +126,7 @@ def buildings(ctx: ReportContext) -> str | None:
     order = list(variants["variant"]) if variants is not None else sorted(set(t["variant"]))
     plan = set(t.loc[with_floor_plan(t), "variant"]) if len(t) else set()
     without = [v for v in order if v not in plan]
-    seeds = sorted(set(t["seed"]))
-    ci = ("mean ± 95 % Student-t half-width over seeds" if len(seeds) > 1
-          else "accuracy [95 % Wilson interval over the building's test sets], one seed")
-    parts += [f"Accuracy (%) per building, method and condition ({ci}; seeds {', '.join(map(str, seeds))}):",
+    parts += [f"Accuracy (%) per building, method and condition ({interval_text(t)}):",
               _accuracy_table(t, names, without or order, conditions)]
     if plan and without:  # issue 16: another information regime, a table of its own
         parts += ["**With the floor plan** (given the building's occupancy map, which the methods above never see: "

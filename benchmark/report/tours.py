@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from gslbench.benchmark.report.buildings import accuracy_cell, draw_confusion, room_confusion
+from gslbench.benchmark.report.buildings import accuracy_cell, draw_confusion, interval_text, room_confusion
 from gslbench.benchmark.report.context import ReportContext
 from gslbench.benchmark.report.regimes import reads_tours, with_floor_plan
 from gslbench.benchmark.report.tables import md_text
@@ -53,9 +53,6 @@ def tours(ctx: ReportContext) -> str | None:
     variants += sorted(set(t["variant"]) - set(variants))
     plan = set(t.loc[with_floor_plan(t), "variant"])
     tour_variants = [v for v in variants if reads_tours(str(t.loc[t["variant"] == v, "method"].iloc[0]))]
-    seeds = sorted(set(t["seed"]))
-    ci = ("mean ± 95 % Student-t half-width over seeds" if len(seeds) > 1
-          else "accuracy [95 % Wilson interval over the building's test sets], one seed")
     parts = [
         "## Tours: the room after a walk through several",
         ("Each test set is the last room of a tour: the robot mapped the rooms before it and drove on through the "
@@ -65,7 +62,7 @@ def tours(ctx: ReportContext) -> str | None:
          "single-room method sees the same data at every k; `tour` variants filter their base method's scores over "
          "the tour (docs/reference/methods-builtin.md, tour). A room that no drive enters ends its tours early."),
         _same_predictions(t, variants, tour_variants, lengths),
-        f"Accuracy (%) of the current room after k rooms ({ci}; seeds {', '.join(map(str, seeds))}):",
+        f"Accuracy (%) of the current room after k rooms ({interval_text(t)}):",
         _table(t, names, variants, lengths),
         _targets(t, names, [v for v in variants if v not in plan], lengths),
     ]
