@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.distance import cdist, pdist
 
-from gslbench.methods.drift.classifier import DEFAULT_SHORTLIST, RECOMMENDED_SHORTLIST, DriftMatchClassifier
+from gslbench.methods.drift.classifier import DEFAULT_SHORTLIST, DriftMatchClassifier
 from gslbench.methods.kohonen.classifier import KohonenClassifier
 from gslbench.methods.shortlist import (
     PAIR_EDGES, PAIR_POINTS, RING_EDGES, RoomIndex, run_descriptor, shortlist_recall, shortlist_size,
@@ -76,11 +76,11 @@ def tiny():
 def test_driftmatch_shortlist_of_all_rooms_is_the_exhaustive_search(tiny):
     train, y, test, y_test = tiny
     n_rooms = len(np.unique(y))
-    assert DEFAULT_SHORTLIST == 0 and RECOMMENDED_SHORTLIST >= 10  # exhaustive by default; ten rooms all aligned at the tuned k
+    assert n_rooms <= DEFAULT_SHORTLIST  # the default aligns every room of a small set
     exhaustive = DriftMatchClassifier(shortlist=0)
     Xt = exhaustive.prepare(test)
     reference = exhaustive.fit(exhaustive.prepare(train), y).decision_function(Xt)
-    for k in (n_rooms, RECOMMENDED_SHORTLIST):  # the shortlist is a recall-time switch: the same fitted maps
+    for k in (n_rooms, DEFAULT_SHORTLIST):  # the shortlist is a recall-time switch: the same fitted maps
         model = exhaustive.set_params(shortlist=k)
         assert np.array_equal(model.decision_function(Xt), reference)
         assert model.shortlists(Xt).shape == (len(test), n_rooms)
@@ -92,6 +92,22 @@ def test_driftmatch_shortlist_of_all_rooms_is_the_exhaustive_search(tiny):
     assert lists.shape == (len(test), n_rooms - 1) and on.sum(axis=1).tolist() == [n_rooms - 1] * len(test)
     assert np.array_equal(scores[on], reference[on]) and np.all(np.isneginf(scores[~on]))
     assert shortlist_recall(lists, y_test) == np.mean([t in row for t, row in zip(y_test, lists)])
+
+
+def test_the_default_shortlist_engages_above_its_length_by_itself():
+    """Each of 24 training runs its own class: the default aligns 20 of them, each as the exhaustive search does."""
+    train, _, test, _ = tiny_rooms(train_per_room=8)
+    y = np.arange(len(train))
+    model = DriftMatchClassifier(map_passes=0)
+    assert len(y) > DEFAULT_SHORTLIST == model.get_params()["shortlist"]
+    X = model.prepare(test)
+    model.fit(model.prepare(train), y)
+    scores, lists = model.decision_function(X), model.shortlists(X)
+    reference = model.set_params(shortlist=0).decision_function(X)
+    assert lists.shape == (len(test), DEFAULT_SHORTLIST)
+    assert np.isfinite(scores).sum(axis=1).tolist() == [DEFAULT_SHORTLIST] * len(test)
+    on = np.isfinite(scores)
+    assert np.array_equal(scores[on], reference[on])
 
 
 def test_kohonen_shortlist_scores_its_rooms_as_the_exhaustive_search(tiny):

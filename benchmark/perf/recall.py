@@ -73,9 +73,9 @@ class Variant:
 def default_variants() -> list[Variant]:
     """driftmatch with the kernel before issue 27 and today's, exhaustive and shortlisted; the Kohonen
     exhaustive and shortlisted (one fit each); frontier with both kernels; then scancontext, rfnn, mlp, cnn."""
-    from gslbench.methods.drift.classifier import RECOMMENDED_SHORTLIST
+    from gslbench.methods.drift.classifier import DEFAULT_SHORTLIST
 
-    k = RECOMMENDED_SHORTLIST
+    k = DEFAULT_SHORTLIST
     return [
         Variant("driftmatch before #27", "driftmatch", {}, {"shortlist": 0}, baseline=True),
         Variant("driftmatch shortlist=0", "driftmatch", {}, {"shortlist": 0}, twin="driftmatch before #27"),

@@ -54,11 +54,9 @@ from gslbench.methods.shortlist import DESCRIPTOR_SIZE, RoomIndex, run_descripto
 
 #: points of a run used by the rigid refinement of its global placements
 REFINE_POINTS = 200
-#: rooms fully aligned per test set by default: 0, every room (exhaustive), so that every committed
-#: result, including classifications of up to 61 rooms (reports/studies/buildings/reduced), stays as it was made
-DEFAULT_SHORTLIST = 0
-#: the shortlist length chosen on tuning seed 90 for large room sets (reports/tuning/shortlist)
-RECOMMENDED_SHORTLIST = 10
+#: rooms fully aligned per test set by default (issue 27): every room up to 20 rooms (exhaustive), the
+#: 20 likeliest above; k = 20 chosen on tuning seeds at the test corruption (reports/tuning/shortlist_test_corruption)
+DEFAULT_SHORTLIST = 20
 
 
 @dataclass(frozen=True)
@@ -125,14 +123,15 @@ class DriftMatchClassifier(Method):
     shortlist : int
         Rooms fully aligned per test set: the ``shortlist`` likeliest by a cheap
         rotation-invariant descriptor (:mod:`gslbench.methods.shortlist`); 0, or at least the
-        number of rooms, aligns every room (exhaustive, the default: it keeps every committed
-        result as made). Not the paper's (issue 15). For large room sets, 10
-        (``RECOMMENDED_SHORTLIST``) was chosen on tuning seed 90 (``benchmark/configs/tuning/shortlist.toml``,
-        ``reports/tuning/shortlist``: the ten buildings pooled, 225 rooms, 450 held-out runs at
-        the training corruption): k = 10, 20 and 40 all scored 74.67 % with recall@k 99.6, 100
-        and 100 %, k = 5 74.89 % with recall 94.4 %; rule: the smallest k >= 10 within 1 point of
-        the best and with recall >= 99 %. At 10 rooms every room is aligned, so the paper-sized
-        results are those of the exhaustive search.
+        number of rooms, aligns every room (exhaustive). Not the paper's (issue 15). The
+        default, 20 (``DEFAULT_SHORTLIST``, issue 27), engages by itself: exhaustive up to 20
+        rooms, the 20 likeliest above. It was chosen at the study's test corruption on tuning
+        seeds 90-92 (``benchmark/configs/tuning/shortlist_test_corruption.toml``,
+        ``reports/tuning/shortlist_test_corruption``: the 235 pooled rooms, 1,410 held-out
+        runs; rule: the smallest k whose recall@k is at least 99 %: recall@20 99.65 %). An
+        earlier choice at the training corruption, k = 10 (``reports/tuning/shortlist``), kept
+        only 92.5 % of the true rooms at the test corruption. At up to 20 rooms (the paper's
+        ten included) every room is aligned, so those results are the exhaustive search's.
 
     Attributes
     ----------
