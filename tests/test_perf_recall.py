@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gslbench.benchmark.cli.main import main as cli_main
-from gslbench.benchmark.perf.recall import Variant, format_row, main, measure, parse_sizes
+from gslbench.benchmark.perf.recall import Variant, chosen_variants, default_variants, format_row, main, measure, parse_sizes
 from gslbench.datasets.errors import InputError
 from gslbench.methods.drift.classifier import DriftMatchClassifier
 from gslbench.methods.tiny_rooms import tiny_rooms
@@ -52,3 +52,14 @@ def test_perf_recall_sizes_and_missing_buildings(tmp_path, capsys):
 def test_perf_recall_options_belong_to_the_recall_section(capsys):
     assert cli_main(["perf", "rfnn", "--sets", "3"]) == 2
     assert "recall section" in capsys.readouterr().err
+
+
+def test_perf_recall_times_only_the_named_methods_and_refuses_unknown_ones(capsys):
+    labels = [v.label for v in chosen_variants(["driftmatch"])]
+    assert labels and all(label.startswith("driftmatch") for label in labels)
+    assert {v.method for v in chosen_variants(["rfnn", "cnn"])} == {"rfnn", "cnn"}
+    assert chosen_variants(None) == default_variants()
+    with pytest.raises(InputError, match="--methods.*nosuch.*choose from"):
+        chosen_variants(["driftmatch", "nosuch"])
+    assert cli_main(["perf", "recall", "--methods", "nosuch"]) == 2
+    assert "--methods" in capsys.readouterr().err

@@ -239,10 +239,25 @@ def pooled_buildings(root: Path, test_per_room: int = TEST_PER_ROOM) -> Any:
     return generate_buildings(spec)
 
 
-def main(sets: int = DEFAULT_SETS, sizes: Sequence[str] = DEFAULT_SIZES, root: Path = SHARED_BUILDINGS) -> None:
-    """Print the figures (module docstring)."""
+def chosen_variants(methods: Sequence[str] | None) -> list[Variant]:
+    """The default variants of the named methods (every one when ``methods`` is None), in order."""
+    variants = default_variants()
+    if methods is None:
+        return variants
+    known = list(dict.fromkeys(v.method for v in variants))
+    unknown = [m for m in methods if m not in known]
+    if unknown or not methods:
+        raise InputError(f"--methods {','.join(methods)!r}: {', '.join(unknown) or 'none given'} not timed by perf recall; "
+                         f"choose from: {', '.join(known)}")
+    return [v for v in variants if v.method in methods]
+
+
+def main(sets: int = DEFAULT_SETS, sizes: Sequence[str] = DEFAULT_SIZES, root: Path = SHARED_BUILDINGS,
+         methods: Sequence[str] | None = None) -> None:
+    """Print the figures (module docstring); ``methods`` limits the variants to those methods'."""
     if sets < 1:
         raise InputError(f"--sets {sets}: must be at least 1 test set per N")
+    variants = chosen_variants(methods)
     if not root.is_dir():
         print(f"recall: {root} not found (run from the repository root with ../shared beside it); not measured")
         return
@@ -257,7 +272,7 @@ def main(sets: int = DEFAULT_SETS, sizes: Sequence[str] = DEFAULT_SIZES, root: P
     print(HEADER, flush=True)
     with _one_core():
         rows = measure((data.runs("train"), data.labels[tr]), (data.runs("test"), data.labels[te]), chosen, sets,
-                       default_variants(), say=lambda row: print(format_row(row), flush=True))
+                       variants, say=lambda row: print(format_row(row), flush=True))
     _print_exponents(rows)
 
 
