@@ -516,3 +516,22 @@ def test_a_one_method_study_pairs_its_best_variant_with_the_runner_up(tmp_path: 
     assert "Paired with the best" not in head
     (line,) = [x for x in head.splitlines() if x.startswith("- **Paired with the runner-up variant**")]
     assert f"vs {ranked['variant'].iloc[1]}: they differ on" in line
+
+
+def test_shortlist_section_shows_only_where_a_list_lost_a_true_room(tmp_path: Path) -> None:
+    out = tmp_path / "results"
+    db = build_fixture(out)
+    text = write_report(out).read_text(encoding="utf-8")
+    assert "## Shortlist" not in text  # no method of the fixture has a shortlist
+    with sqlite3.connect(db) as con:
+        con.execute("UPDATE results SET shortlist_recall = 1.0 WHERE method = 'mlp'")
+    assert "## Shortlist" not in write_report(out).read_text(encoding="utf-8")  # every true room was on the lists
+    with sqlite3.connect(db) as con:
+        seeds = [s for (s,) in con.execute("SELECT DISTINCT seed FROM results WHERE method = 'mlp' ORDER BY seed")]
+        con.execute("UPDATE results SET shortlist_recall = 0.9 WHERE method = 'mlp' AND seed = ?", (seeds[-1],))
+        cells = con.execute("SELECT COUNT(*) FROM results WHERE method = 'mlp' AND condition = 'test'").fetchone()[0]
+    body = section(write_report(out).read_text(encoding="utf-8"), "Shortlist")
+    row = next(line for line in body.splitlines() if line.startswith("| mlp"))
+    values = [c.strip() for c in row.strip("|").split("|")]
+    assert values[1] == str(cells) and values[3] == "1" and values[5] == f"90.00 (seed {seeds[-1]})"
+    assert values[4] == f"{100 * (1 - 0.1 / cells):.2f}"

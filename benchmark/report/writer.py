@@ -22,6 +22,7 @@ from gslbench.benchmark.report import paper as paper
 from gslbench.benchmark.report import scale as scale
 from gslbench.benchmark.report import sections as sections
 from gslbench.benchmark.report import studies as studies
+from gslbench.benchmark.report import shortlist as shortlist
 from gslbench.benchmark.report import tours as tours
 from gslbench.benchmark.report.context import ReportContext, Section
 from gslbench.benchmark.report.data import load_report_data
@@ -41,6 +42,7 @@ REGISTRY: dict[str, Section] = {
     "robustness": sections.robustness,
     "buildings": buildings.buildings,
     "tours": tours.tours,
+    "shortlist": shortlist.shortlist,
     "disorientation": studies.disorientation,
     "furniture": studies.furniture,
     "unknown_room": studies.unknown_room,
@@ -60,7 +62,7 @@ REGISTRY: dict[str, Section] = {
 #: and after the studies).
 SECTIONS: list[Section] = [REGISTRY[name] for name in (
     "headline", "summary", "floor_plan", "robustness", "buildings", "tours", "disorientation", "furniture", "unknown_room",
-    "cost", "confusion", "per_room", "gallery", "missing_failed", "run_facts")]
+    "shortlist", "cost", "confusion", "per_room", "gallery", "missing_failed", "run_facts")]
 
 
 def check_section_names(names: list[str] | tuple[str, ...] | None, where: str) -> None:
