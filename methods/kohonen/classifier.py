@@ -318,6 +318,8 @@ class KohonenClassifier(CloudMethod):
         """
         from minisom import MiniSom
 
+        from gslbench.methods.kohonen.som_training import train_som
+
         centre = points.mean(axis=0)
         scale = math.sqrt(float(points.var(axis=0).mean())) or 1.0
         z = (points - centre) / scale
@@ -326,7 +328,7 @@ class KohonenClassifier(CloudMethod):
             som.pca_weights_init(z)
         else:
             som.random_weights_init(z)
-        som.train(z, int(self.iterations), random_order=True)
+        train_som(som, z, int(self.iterations))  # som.train(z, iterations, random_order=True), compiled: the same weights
         return som.get_weights().reshape(-1, 2) * scale + centre
 
     def prepare_fitted(self, X: Sequence[np.ndarray] | FineShifted) -> FineShifted:
