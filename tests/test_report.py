@@ -531,7 +531,8 @@ def test_shortlist_section_shows_only_where_a_list_lost_a_true_room(tmp_path: Pa
         con.execute("UPDATE results SET shortlist_recall = 0.9 WHERE method = 'mlp' AND seed = ?", (seeds[-1],))
         cells = con.execute("SELECT COUNT(*) FROM results WHERE method = 'mlp' AND condition = 'test'").fetchone()[0]
     body = section(write_report(out).read_text(encoding="utf-8"), "Shortlist")
-    row = next(line for line in body.splitlines() if line.startswith("| mlp"))
-    values = [c.strip() for c in row.strip("|").split("|")]
-    assert values[1] == str(cells) and values[3] == "1" and values[5] == f"90.00 (seed {seeds[-1]})"
-    assert values[4] == f"{100 * (1 - 0.1 / cells):.2f}"
+    rows = [[c.strip() for c in line.strip("|").split("|")] for line in body.splitlines() if line.startswith("| mlp")]
+    main = next(values for values in rows if values[1] == "test")
+    assert main[2] == str(cells) and main[4] == "1" and main[6] == f"90.00 (seed {seeds[-1]})"
+    assert main[5] == f"{100 * (1 - 0.1 / cells):.2f}"
+    assert len(rows) > 1 and all(values[4] == "1" for values in rows)  # every test condition of that seed's cell lost a set

@@ -4,9 +4,10 @@ A method with a shortlist (``shortlists(X)``: driftmatch, frontier, the Kohonen'
 each test set against the k likeliest rooms only; the runner stores each cell's recall@k
 (``shortlist_recall``: the share of its test sets whose true room was on the list; 100 % when
 every room is aligned). A set whose true room is off the list cannot be recognised, so recall@k
-bounds the accuracy the full search could reach. The section is shown when some cell's recall at
-the main condition is below 100 %, the case where the list cost sets; it gives per variant the
-cells, their rooms, the cells whose list lost a set and the lowest recall (with its dataset).
+bounds the accuracy the full search could reach. The section is shown when some cell's recall, at
+any test condition, is below 100 %, the case where the list cost sets; it gives, per variant whose
+list lost a set and per condition, the cells, their rooms, the cells whose list lost a set and the
+mean and lowest recall (with its dataset).
 """
 
 from __future__ import annotations
@@ -32,19 +33,21 @@ def shortlist(ctx: ReportContext) -> str | None:
     r = ctx.data.results
     if "shortlist_recall" not in r.columns:
         return None
-    t = r[(r["condition"] == "test") & (r["status"] == "ok") & r["shortlist_recall"].notna()]
-    if t.empty or not (t["shortlist_recall"] < 1.0).any():
+    t = r[(r["status"] == "ok") & r["shortlist_recall"].notna()]
+    lossy = set(t.loc[t["shortlist_recall"] < 1.0, "variant"])
+    if not lossy:
         return None
+    t = t[t["variant"].isin(lossy)]
     t = t.assign(n_rooms=[trained_rooms(x) for x in t["rooms"]])
     lines = []
-    for variant, g in t.groupby("variant", sort=True):
+    for (variant, condition), g in t.groupby(["variant", "condition"], sort=True):
         low = g.loc[g["shortlist_recall"].idxmin()]
-        lost = g[g["shortlist_recall"] < 1.0]
         lines.append({
             "Variant": variant,
+            "Condition": condition,
             "Cells": len(g),
             "Rooms per cell": f"{g['n_rooms'].min()}–{g['n_rooms'].max()}" if g["n_rooms"].nunique() > 1 else str(g["n_rooms"].iloc[0]),
-            "Cells whose list lost a set": len(lost),
+            "Cells whose list lost a set": int((g["shortlist_recall"] < 1.0).sum()),
             "Mean recall@k %": f"{100 * g['shortlist_recall'].mean():.2f}",
             "Lowest recall@k %": f"{100 * low['shortlist_recall']:.2f} ({_dataset(low)})",
         })
@@ -53,6 +56,6 @@ def shortlist(ctx: ReportContext) -> str | None:
         ("Some methods align each test set against a shortlist of the rooms likeliest by a cheap descriptor "
          "(docs/speed.md, \"The shortlist default\"): recall@k is the share of a cell's test sets whose true room "
          "was on the list (100 % when every room is aligned, as up to k rooms). A set off the list cannot be "
-         "recognised, so recall@k bounds the cell's accuracy. Per variant, at the main condition:"),
+         "recognised, so recall@k bounds the cell's accuracy. Per variant whose list lost a set, per test condition:"),
         markdown(pd.DataFrame(lines)),
     ])
