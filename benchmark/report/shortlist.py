@@ -42,6 +42,7 @@ def shortlist(ctx: ReportContext) -> str | None:
     lines = []
     for (variant, condition), g in t.groupby(["variant", "condition"], sort=True):
         low = g.loc[g["shortlist_recall"].idxmin()]
+        lowest = 100 * low["shortlist_recall"]
         lines.append({
             "Variant": variant,
             "Condition": condition,
@@ -49,7 +50,7 @@ def shortlist(ctx: ReportContext) -> str | None:
             "Rooms per cell": f"{g['n_rooms'].min()}–{g['n_rooms'].max()}" if g["n_rooms"].nunique() > 1 else str(g["n_rooms"].iloc[0]),
             "Cells whose list lost a set": int((g["shortlist_recall"] < 1.0).sum()),
             "Mean recall@k %": f"{100 * g['shortlist_recall'].mean():.2f}",
-            "Lowest recall@k %": f"{100 * low['shortlist_recall']:.2f} ({_dataset(low)})",
+            "Lowest recall@k %": f"{lowest:.2f} ({_dataset(low)})" if lowest < 100 else "100.00",
         })
     return "\n\n".join([
         "## Shortlist",
