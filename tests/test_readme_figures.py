@@ -189,12 +189,12 @@ def test_every_real_buildings_figure_is_the_mean_over_buildings_in_the_committed
     section = README.read_text(encoding="utf-8").split("## Results", 1)[1].split("\n## ", 1)[0]
     assert BUILDINGS_TABLE in section, "README Results: the real-buildings table is missing"
     rows = _table_after(section.split(BUILDINGS_TABLE, 1)[1].splitlines())
-    results = pd.read_csv(ROOT / "reports" / "studies" / "buildings" / "reduced" / "results.csv")
+    results = pd.read_csv(ROOT / "reports" / "studies" / "buildings" / "full" / "results.csv")
     results = results[results["status"] == "ok"]
-    assert {r["method"] for r in rows} == set(results["method"]), "every method of reports/studies/buildings/reduced has a row"
+    assert {r["method"] for r in rows} == set(results["method"]), "every method of reports/studies/buildings/full has a row"
     for row in rows:
         for column, (doors, condition) in BUILDINGS_COLUMNS.items():
             g = results[(results["method"] == row["method"]) & (results["doors"] == doors) & (results["condition"] == condition)]
             assert g["building"].nunique() == 10, (row["method"], column)
-            expected = 100.0 * g.groupby("building")["accuracy"].mean().mean()
+            expected = 100.0 * g.groupby("building")["accuracy"].mean().mean()  # each building's mean over its seeds, then over buildings
             assert abs(float(row[column]) - expected) <= 0.005 + 1e-9, (row["method"], column, row[column], expected)
