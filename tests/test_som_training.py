@@ -7,7 +7,7 @@ import pytest
 from minisom import MiniSom
 
 from gslbench.methods.kohonen.classifier import KohonenClassifier
-from gslbench.methods.kohonen.som_training import iteration_order, train_som
+from gslbench.methods.kohonen.som_training import train_som
 from gslbench.methods.tiny_rooms import tiny_rooms
 
 
@@ -34,13 +34,6 @@ def test_compiled_training_equals_minisom_bit_for_bit(shape, sigma, lr, n, itera
     assert np.array_equal(reference.get_weights(), compiled.get_weights())
     # the generator was drawn exactly as by train: its next draws agree
     assert reference._random_generator.rand() == compiled._random_generator.rand()
-
-
-def test_iteration_order_is_minisoms():
-    from minisom import _build_iteration_indexes
-
-    a, b = np.random.RandomState(4), np.random.RandomState(4)
-    assert np.array_equal(iteration_order(37, 500, a), _build_iteration_indexes(37, 500, False, b, False))
 
 
 def test_the_kohonen_method_trains_the_maps_minisom_would():

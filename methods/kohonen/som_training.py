@@ -8,8 +8,8 @@ iterations in one compiled loop, for the configuration the method uses (rectangu
 Gaussian neighbourhood, Euclidean activation, MiniSom's default ``asymptotic_decay`` of the
 learning rate and of sigma, one iteration per sample, samples in a random order):
 
-* the order: ``arange(iterations) % n`` shuffled by the map's own ``RandomState``, as
-  ``minisom._build_iteration_indexes`` does, so the generator is drawn exactly as by ``train``;
+* the order: MiniSom's own ``_build_iteration_indexes`` with the map's ``RandomState``, so the
+  generator is drawn exactly as by ``train`` (and MiniSom's own checks of the arguments);
 * the winner: the first node (row-major) of least ``sqrt(dx*dx + dy*dy)``, as
   ``linalg.norm(x - w, axis=-1).argmin()``;
 * the update, with ``eta = lr / (1 + t / (T / 2))`` and ``sig = sigma / (1 + t / (T / 2))``:
@@ -24,17 +24,13 @@ on random data and on room-shaped clouds.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
 
-
-def iteration_order(n_samples: int, iterations: int, generator: np.random.RandomState) -> np.ndarray:
-    """The sample of each iteration: ``arange(iterations) % n_samples`` shuffled by ``generator``
-    (MiniSom's ``_build_iteration_indexes`` with ``random_order=True``, ``use_epochs=False``)."""
-    order = np.arange(iterations) % n_samples
-    generator.shuffle(order)
-    return order
+if TYPE_CHECKING:
+    from minisom import MiniSom
 
 
 @numba.njit(cache=True)
@@ -69,7 +65,7 @@ def _train(weights: np.ndarray, data: np.ndarray, order: np.ndarray, sigma: floa
                 weights[a, b, 1] += g * (x1 - weights[a, b, 1])
 
 
-def train_som(som: "object", data: np.ndarray, iterations: int) -> None:
+def train_som(som: "MiniSom", data: np.ndarray, iterations: int) -> None:
     """Train ``som`` (a ``minisom.MiniSom`` of 2-D inputs, initialised) on ``data`` in place, as
     ``som.train(data, iterations, random_order=True)`` does (module docstring).
 
@@ -81,10 +77,12 @@ def train_som(som: "object", data: np.ndarray, iterations: int) -> None:
     iterations : int
         At least 1.
     """
+    from minisom import _build_iteration_indexes
+
     data = np.ascontiguousarray(data, dtype=np.float64)
-    if iterations < 1:
-        raise ValueError("num_iteration must be > 1")  # MiniSom's own check and words
-    order = iteration_order(len(data), int(iterations), som._random_generator)
+    som._check_iteration_number(iterations)
+    som._check_input_len(data)
+    order = _build_iteration_indexes(len(data), int(iterations), False, som._random_generator, False)
     weights = som._weights
     if weights.dtype != np.float64 or not weights.flags.c_contiguous or weights.shape[2] != 2:
         raise ValueError(f"a map of float64 weights of shape (rows, cols, 2) is needed, not {weights.dtype} {weights.shape}")
