@@ -34,6 +34,11 @@ class OccupancyMap:
         Cell size, metres.
     origin : tuple of float
         ``(x0, y0)``, the south-west corner of cell (0, 0), metres.
+    routes : frozenset of (int, int) or None
+        The room graph (issue 23): the ordered pairs ``(a, b)`` of room indices such that a robot
+        can drive from room ``a`` into room ``b`` through doors, passing no other room of
+        :attr:`rooms` (a building's :meth:`~gslbench.datasets.buildings.graph.RoomGraph.routes`);
+        ``None`` where the plan has no doors (a room set).
     """
 
     free: np.ndarray
@@ -42,6 +47,7 @@ class OccupancyMap:
     rooms: tuple[str, ...]
     resolution: float
     origin: tuple[float, float] = (0.0, 0.0)
+    routes: frozenset[tuple[int, int]] | None = None
 
     @property
     def shape(self) -> tuple[int, int]:

@@ -391,24 +391,32 @@ class TourClassifier(Method):
     def _feature(self, drive: np.ndarray) -> float:
         return float(np.hypot(drive[0], drive[1])) if self.drive == "displacement" else float(drive[3])
 
-    def _learn_drives(self, X: TourSets, y: np.ndarray) -> None:
-        n = len(self.classes_)
-        counts = np.zeros((n, n))
+    def _training_drives(self, X: TourSets, y: np.ndarray) -> tuple[list[tuple[int, int]], list[np.ndarray], list[np.ndarray]]:
+        """The drive into each training set that has one: its class pair ``(a, b)`` (indices into
+        ``classes_``), the drive and its anchor move (a drive from a withheld room is left out)."""
         pairs: list[tuple[int, int]] = []
-        last: list[tuple[np.ndarray, np.ndarray]] = []  # each training set's own drive into it, and its anchor move
+        drives_in: list[np.ndarray] = []
+        moves_in: list[np.ndarray] = []
         for labels, drives, moves, b in zip(X.labels, X.drives, X.moves, np.searchsorted(self.classes_, y)):
             if labels is None or len(labels) == 0 or labels[-1] not in self.classes_:  # no tour, or from a withheld room
                 continue
-            a = int(np.searchsorted(self.classes_, labels[-1]))  # counted once: the drive into this set
+            pairs.append((int(np.searchsorted(self.classes_, labels[-1])), int(b)))  # counted once: the drive into this set
+            drives_in.append(drives[-1])
+            moves_in.append(moves[-1])
+        return pairs, drives_in, moves_in
+
+    def _learn_drives(self, X: TourSets, y: np.ndarray) -> None:
+        n = len(self.classes_)
+        pairs, drives, moves = self._training_drives(X, y)
+        counts = np.zeros((n, n))
+        for a, b in pairs:
             counts[a, b] += 1
-            pairs.append((a, int(b)))
-            last.append((drives[-1], moves[-1]))
         alpha = self.transition_prior
         self.log_before_ = np.log(counts + alpha) - np.log(counts.sum(axis=0, keepdims=True) + alpha * n)
         if self.drive == "anchors":
-            self._learn_anchors(n, pairs, [move for _, move in last])
+            self._learn_anchors(n, pairs, moves)
         elif self.drive != "none":
-            self._learn_distances(n, pairs, [self._feature(drive) for drive, _ in last])
+            self._learn_distances(n, pairs, [self._feature(drive) for drive in drives])
 
     def _learn_distances(self, n: int, pairs: list[tuple[int, int]], values: list[float]) -> None:
         """Per pair, the mean drive feature; one spread pooled over the pairs."""

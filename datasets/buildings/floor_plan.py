@@ -28,6 +28,10 @@ one with a solid gap of ``gap_m`` around and between them (as
 :func:`gslbench.datasets.rooms.floor_plan.room_set_floor_plan` does for rooms); the first
 building keeps its world coordinates (``map.yaml``'s ``origin``), so that a single building's plan
 lies in the frame of its runs.
+
+**The room graph** (:attr:`~gslbench.datasets.floor_plan.OccupancyMap.routes`): the pairs of
+classes that a drive of a tour can join (:meth:`~.graph.RoomGraph.routes` of each building, in class
+indices), whatever ``doors`` says: the doors are the plan's, open or closed.
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ from scipy import ndimage
 from skimage.morphology import remove_small_objects
 
 from gslbench.datasets.buildings.building import SPECK_AREA_M2, Building
+from gslbench.datasets.buildings.graph import room_graph
 from gslbench.datasets.buildings.spec import DOORS
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.floor_plan import OccupancyMap
@@ -80,6 +85,19 @@ def building_rasters(building: Building, doors: str, first_class: int) -> tuple[
     return free, room
 
 
+def building_routes(building: Building, first_class: int) -> set[tuple[int, int]]:
+    """One building's room graph as class pairs ``(a, b)``: a drive can go from class ``a`` into ``b``.
+
+    Parameters
+    ----------
+    building : Building
+    first_class : int
+        Class index of the building's first kept room.
+    """
+    index = {room.number: first_class + i for i, room in enumerate(building.rooms)}
+    return {(index[a], index[b]) for a, b in room_graph(building).routes()}
+
+
 def buildings_floor_plan(buildings: list[Building], doors: str, gap_m: float = GAP_M) -> OccupancyMap:
     """The floor plan of a building dataset (module docstring).
 
@@ -113,8 +131,10 @@ def buildings_floor_plan(buildings: list[Building], doors: str, gap_m: float = G
     n_rows = max(b.map.shape[0] for b in buildings) + 2 * gap
     free_parts, room_parts = [np.zeros((n_rows, gap), dtype=bool)], [np.full((n_rows, gap), -1, dtype=np.int64)]
     first_class = 0
+    routes: set[tuple[int, int]] = set()
     for b in buildings:
         free, room = building_rasters(b, doors, first_class)
+        routes |= building_routes(b, first_class)
         first_class += len(b.rooms)
         rows, cols = free.shape
         # flip to rows from the south; the building sits on the south gap, padded to the tallest
@@ -130,4 +150,4 @@ def buildings_floor_plan(buildings: list[Building], doors: str, gap_m: float = G
     origin = buildings[0].map.origin
     names = tuple(r.name for b in buildings for r in b.rooms)
     return OccupancyMap(free=free, surface=surface, room=room, rooms=names, resolution=resolution,
-                        origin=(origin[0] - gap * resolution, origin[1] - gap * resolution))
+                        origin=(origin[0] - gap * resolution, origin[1] - gap * resolution), routes=frozenset(routes))
