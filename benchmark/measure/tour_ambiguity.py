@@ -143,6 +143,7 @@ def _specs(config: Path) -> tuple[BuildingsSpec, list[int], list[int]]:
 
 
 def _main(argv: Sequence[str] | None = None) -> int:
+    from gslbench.benchmark.harness.provenance import git_commit
     from gslbench.datasets.safe_io import atomic_write
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -160,8 +161,9 @@ def _main(argv: Sequence[str] | None = None) -> int:
     csv = ["building,tour_rooms,outline_tolerance_m,delta_m,ceiling"] + [
         f"{name},{k},{t:g},{d:g},{v:.4f}" for name, c in rows for (k, t, d), v in sorted(c.items())]
     head = " | ".join(f"k = {k}" for k in lengths)
+    commit = git_commit() or "unknown (not a git checkout)"
     md = ["# Tours: the ceiling that lookalike rooms set\n",
-          f"Config `{args.config}` (its test tours: seeds {', '.join(map(str, seeds))}, {spec.simulation.test_per_room} per room). "
+          f"Made at git commit `{commit}`. Config `{args.config}` (its test tours: seeds {', '.join(map(str, seeds))}, {spec.simulation.test_per_room} per room). "
           f"Command: `python -m gslbench.benchmark.measure.tour_ambiguity {args.config} --out {args.out}`. "
           "The rule and its assumptions: the module docstring of `benchmark/measure/tour_ambiguity.py`.\n",
           "Expected accuracy (%) of the best possible guess after k rooms, when tours of translation-lookalike rooms "
