@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from sklearn.base import clone
@@ -77,15 +79,28 @@ def test_prepare_gives_clouds_fitted_or_not_and_fine_shifting_is_prepare_fitted(
 
 
 def test_recall_scores_the_fine_shift_searchs_best_fit_bit_for_bit(small):
-    """predict's recall of a moved cloud equals the search's own best score, and is never worse than no move."""
+    """predict's recall of a moved cloud equals the search's own best score, and is never worse than no move;
+    the scores ``prepare_fitted`` keeps are those recall computes again from the moves, bit for bit."""
     train, y, test, _, _ = small
     km = KohonenClassifier(**FAST).fit(train, y)
-    scores = km.scores(test[:3])
+    moved = km.prepare_fitted(test[:3])
+    kept = km.scores(moved)
+    recomputed = km.scores(dataclasses.replace(moved, scores=None))
+    assert np.array_equal(kept, recomputed)
     for i in range(3):
         found = fine_shift_search(test[i], km.nodes_, km.table_, km.shifts_, km.rotations_)
-        assert np.array_equal(scores[i], found.scores)
+        assert np.array_equal(recomputed[i], found.scores)
         for room, nodes in enumerate(km.nodes_):
-            assert scores[i, room] <= nearest_node_score(test[i], nodes)
+            assert recomputed[i, room] <= nearest_node_score(test[i], nodes)
+
+
+def test_kept_scores_serve_only_the_maps_they_were_searched_on(small):
+    train, y, test, _, _ = small
+    km = KohonenClassifier(**FAST).fit(train, y)
+    other = KohonenClassifier(**FAST, random_state=1).fit(train, y)  # other maps, the same rooms
+    moved = km.prepare_fitted(test[:3])
+    assert np.array_equal(other.scores(moved), other.scores(dataclasses.replace(moved, scores=None)))
+    assert not np.array_equal(other.scores(moved), km.scores(moved))
 
 
 def test_without_fine_shifting_scores_are_plain_mean_distances(small):

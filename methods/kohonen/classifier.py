@@ -21,6 +21,7 @@ shift and score as a brute-force loop) but fast.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 from typing import Any, Sequence
@@ -55,12 +56,21 @@ class FineShifted:
         (degrees; zero unless rotations are tried).
     shortlisted : ndarray of shape (n_sets, n_rooms), bool, or None
         The rooms each cloud was fine-shifted against (``shortlist``); None: every room.
+    scores : ndarray of shape (n_sets, n_rooms) or None
+        The search's best score of each cloud for each room (``inf`` where none was searched),
+        bit for bit the score that recall computes for that move, so that recall need not
+        compute it again; None: not kept (no fine shifting).
+    nodes_digest : str or None
+        Which maps ``scores`` belong to (:func:`_nodes_digest` of the estimator's ``nodes_``):
+        recall uses them only for the same maps.
     """
 
     clouds: list[np.ndarray]
     shifts: np.ndarray
     rotations_deg: np.ndarray
     shortlisted: np.ndarray | None = None
+    scores: np.ndarray | None = None
+    nodes_digest: str | None = None
 
     def __len__(self) -> int:
         return len(self.clouds)
@@ -353,6 +363,7 @@ class KohonenClassifier(CloudMethod):
             shortlisted = np.zeros((len(clouds), n_rooms), dtype=bool)
             np.put_along_axis(shortlisted, rooms, True, axis=1)
         if self.table_ is not None:
+            best = np.full((len(clouds), n_rooms), np.inf)
             for i, cloud in enumerate(clouds):
                 if not len(cloud):
                     continue
@@ -360,6 +371,7 @@ class KohonenClassifier(CloudMethod):
                     found = fine_shift_search(cloud, self.nodes_, self.table_, self.shifts_, self.rotations_)
                     shifts[i] = self.shifts_[found.index % len(self.shifts_)]
                     rotations[i] = self.rotations_[found.index // len(self.shifts_)]
+                    best[i] = found.scores
                     continue
                 if self.room_tables_ is None:
                     raise InputError(f"shortlist = {self.shortlist}: this estimator was fitted without it; fit again with it set")
@@ -367,6 +379,9 @@ class KohonenClassifier(CloudMethod):
                     found = fine_shift_search(cloud, [self.nodes_[r]], self.room_tables_[r], self.shifts_, self.rotations_)
                     shifts[i, r] = self.shifts_[found.index[0] % len(self.shifts_)]
                     rotations[i, r] = self.rotations_[found.index[0] // len(self.shifts_)]
+                    best[i, r] = found.scores[0]
+            return FineShifted(clouds=clouds, shifts=shifts, rotations_deg=rotations, shortlisted=shortlisted, scores=best,
+                               nodes_digest=_nodes_digest(self.nodes_))
         return FineShifted(clouds=clouds, shifts=shifts, rotations_deg=rotations, shortlisted=shortlisted)
 
     def scores(self, X: Sequence[np.ndarray] | FineShifted) -> np.ndarray:
@@ -377,7 +392,8 @@ class KohonenClassifier(CloudMethod):
         ndarray of shape (n_sets, n_rooms)
             Columns follow ``classes_``; an empty cloud scores ``inf`` everywhere, and so does a
             room off a cloud's shortlist. With fine shifting, each score is the fine-shift
-            search's best score, bit for bit.
+            search's best score, bit for bit (kept by ``prepare_fitted`` for these maps, so
+            not computed again).
         """
         from gslbench.methods.kohonen.fine_shift import rotate_about_centroid
         from gslbench.methods.kohonen.nearest_node import compiled_score
@@ -386,6 +402,8 @@ class KohonenClassifier(CloudMethod):
         if moved.shifts.shape[1:] != (len(self.nodes_), 2):
             raise InputError(f"X holds moves for {moved.shifts.shape[1]} rooms, this estimator knows {len(self.nodes_)}; "
                              "prepare X with this fitted estimator")
+        if moved.scores is not None and moved.nodes_digest == _nodes_digest(self.nodes_):
+            return moved.scores.copy()
         out = np.full((len(moved), len(self.nodes_)), np.inf)
         for i, cloud in enumerate(moved.clouds):
             if len(cloud) == 0:
@@ -418,6 +436,15 @@ class KohonenClassifier(CloudMethod):
         total = sum(layer["connections"] for layer in layers.values())
         pruned = 2 * int(self.weights_.shape[0] * self.weights_.shape[1]) - total  # two weights per pruned node
         return Synapses(connections=total, free_parameters=total, layers=layers, pruned_connections=pruned)
+
+
+def _nodes_digest(nodes: Sequence[np.ndarray]) -> str:
+    """A digest of every room's map (their nodes' coordinates, in order)."""
+    h = hashlib.sha256()
+    for n in nodes:
+        h.update(np.ascontiguousarray(n, dtype=np.float64).tobytes())
+        h.update(b"|")
+    return h.hexdigest()
 
 
 def _nearest(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
