@@ -375,3 +375,18 @@ def test_a_tour_study_runs_end_to_end_and_reports_equal_terms(corridor, tmp_path
     report = (tmp_path / "out" / "report.md").read_text()
     assert "## Tours: the room after a walk through several" in report
     assert "comparisons): identical in every one." in report
+
+
+def test_the_hardest_building_is_decided_without_the_floor_plan():
+    import pandas as pd
+
+    from gslbench.benchmark.report.tours import _hardest, _hardest_candidates
+
+    rows = pd.DataFrame({"building": ["a", "a", "b", "b"], "variant": ["tour", "tour_plan", "tour", "tour_plan"],
+                         "tour_rooms": [5] * 4, "accuracy": [0.70, 0.90, 0.80, 0.80]})
+    variants = ["driftmatch", "tour", "tour_plan"]
+    chosen = _hardest_candidates(variants, ["tour", "tour_plan"], {"tour_plan"})
+    assert chosen == ["tour"] and _hardest(rows, ["a", "b"], chosen, [5]) == ("a", "tour")
+    assert _hardest(rows, ["a", "b"], ["tour", "tour_plan"], [5]) == ("b", "tour")  # with the plan's 90 %, a looks easier
+    assert _hardest_candidates(variants, ["tour_plan"], {"tour_plan"}) == ["tour_plan"]
+    assert _hardest_candidates(variants, [], set()) == variants

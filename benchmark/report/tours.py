@@ -66,7 +66,7 @@ def tours(ctx: ReportContext) -> str | None:
         _table(t, names, variants, lengths),
         _targets(t, names, [v for v in variants if v not in plan], lengths),
     ]
-    hardest = _hardest(t, names, tour_variants or variants, lengths)
+    hardest = _hardest(t, names, _hardest_candidates(variants, tour_variants, plan), lengths)
     if hardest is not None:
         parts.append(_confusions(ctx, t, *hardest, lengths))
     parts.append(_cost(t, variants, lengths))
@@ -128,6 +128,12 @@ def _targets(t: pd.DataFrame, names: list[str], variants: list[str], lengths: li
     return "**Targets (issue 23).**\n\n" + "\n".join(out)
 
 
+def _hardest_candidates(variants: list[str], tour_variants: list[str], plan: set[str]) -> list[str]:
+    """The variants that decide the hardest building: the tour variants without the floor plan (the
+    targets' regime), else every tour variant, else every variant."""
+    return [v for v in tour_variants if v not in plan] or tour_variants or variants
+
+
 def _hardest(t: pd.DataFrame, names: list[str], variants: list[str], lengths: list[int]) -> tuple[str, str] | None:
     """The building where the best of ``variants`` is least accurate after the longest tour, and that variant."""
     g = t[(t["tour_rooms"] == lengths[-1]) & t["variant"].isin(variants)]
@@ -141,7 +147,7 @@ def _hardest(t: pd.DataFrame, names: list[str], variants: list[str], lengths: li
 def _confusions(ctx: ReportContext, t: pd.DataFrame, building: str, variant: str, lengths: list[int]) -> str:
     after = sorted({min(lengths, key=lambda k: abs(k - c)) for c in CONFUSION_AFTER})
     out = [f"### Hardest building: {md_text(building)}",
-           f"The building where the best tour variant is least accurate after {lengths[-1]} rooms; confusion of "
+           f"The building where the best tour variant without the floor plan is least accurate after {lengths[-1]} rooms; confusion of "
            f"{md_text(variant)} after {' and after '.join(map(str, after))} rooms (test sets summed over seeds; rows "
            "true room, columns predicted room, room numbers)."]
     for k in after:
