@@ -27,7 +27,6 @@ REPORTS = ROOT / "reports"
 
 #: config (under benchmark/configs, without .toml) -> why it has no report
 PENDING = {
-    "studies/scale/full": "full protocol not yet run, issue 27 (studies/scale/reduced is the reduced run)",
 }
 #: report folder (under reports) -> the command that writes it from its group's reports
 SUMMARIES = {
