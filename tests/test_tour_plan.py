@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from building_maps import corridor_building, write_building
+from square_rooms import square_echoes
 from gslbench.datasets.buildings.building import load_building
 from gslbench.datasets.buildings.floor_plan import buildings_floor_plan
 from gslbench.datasets.buildings.graph import room_graph
@@ -37,20 +38,10 @@ def _plan(routes: set[tuple[int, int]] | None) -> OccupancyMap:
                         resolution=RES, origin=(-1.0, -1.0), routes=None if routes is None else frozenset(routes))
 
 
-def _square(side: float, rng: np.random.Generator, n: int = 120) -> np.ndarray:
-    """Echoes on the walls of a square room, in a run frame whose origin is its south-west corner."""
-    t = rng.random(n) * 4
-    s = t.astype(int)
-    f = t - s
-    xy = np.select([s[:, None] == k for k in range(4)],
-                   [np.c_[f, 0 * f], np.c_[1 + 0 * f, f], np.c_[1 - f, 1 + 0 * f], np.c_[0 * f, 1 - f]]) * side
-    return xy + rng.normal(0, 0.02, xy.shape)
-
-
 def _run(room: int, rng: np.random.Generator, before: int | None = None) -> Run:
     """A run of ``room`` (north-up, starting and ending at its south-west corner); with ``before``, the
     test tour from that room, its drive the true vector between the two corners (no drift)."""
-    points = _square(ROOMS[room][2], rng)
+    points = square_echoes(ROOMS[room][2], rng)
     run = Run(points, np.zeros((1, 3)), np.zeros(len(points), dtype=np.int64))
     if before is None:
         return run

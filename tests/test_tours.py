@@ -11,6 +11,7 @@ import pytest
 from scipy.special import logsumexp
 
 from building_maps import corridor_building, write_building
+from square_rooms import square_echoes
 from gslbench.datasets.buildings.building import load_building
 from gslbench.datasets.buildings.generate import generate_buildings
 from gslbench.datasets.buildings.graph import room_graph
@@ -196,15 +197,6 @@ def test_filter_refuses_a_wrong_number_of_drives():
 
 
 # ---------------------------------------------------------------------- the tour method
-def _square(size: float, rng: np.random.Generator, n: int = 120) -> np.ndarray:
-    t = rng.random(n) * 4
-    side = t.astype(int)
-    f = t - side
-    xy = np.select([side[:, None] == s for s in range(4)],
-                   [np.c_[f, 0 * f], np.c_[1 + 0 * f, f], np.c_[1 - f, 1 + 0 * f], np.c_[0 * f, 1 - f]]) * size
-    return xy + rng.normal(0, 0.02, xy.shape)
-
-
 def _run(points: np.ndarray) -> Run:
     poses = np.zeros((1, 3))
     return Run(points, poses, np.zeros(len(points), dtype=np.int64))
@@ -219,12 +211,12 @@ def test_tour_tells_two_identical_rooms_apart_by_the_room_before(tmp_path):
     before = {0: (2, np.array([5.0, 0.0, 0.0, 5.0])), 1: (3, np.array([0.0, 5.0, 0.0, 5.0]))}
 
     def toured(room: int, told: bool) -> Run:
-        own = _run(_square(sizes[room], rng))
+        own = _run(square_echoes(sizes[room], rng))
         if room not in before:
             return own
         prev, drive = before[room]
         return Run(own.points, own.poses_dr, own.point_pose,
-                   Tour((_run(_square(sizes[prev], rng)),), drive[None, :], np.array([prev]) if told else None))
+                   Tour((_run(square_echoes(sizes[prev], rng)),), drive[None, :], np.array([prev]) if told else None))
 
     y = np.repeat([0, 1, 2, 3], 8)
     train = [toured(int(r), True) for r in y]
@@ -273,7 +265,7 @@ def test_every_drive_feature_filters_a_tour_of_three(datasets, drive):
 def test_anchor_move_is_the_vector_between_the_two_rooms_anchors():
     """Two runs of rooms 3 m apart, mapped without drift: whatever the poses, the vector is 3 m east."""
     rng = np.random.default_rng(2)
-    room = _square(2.0, rng)
+    room = square_echoes(2.0, rng)
     before = Run(room - [0.5, 0.5], np.array([[0.0, 0.0, 0.0], [1.0, 1.0, np.pi / 2]]), np.zeros(len(room), dtype=np.int64))
     after = Run(room + [3.0, 0.0] - [4.0, 1.0], np.array([[0.0, 0.0, 0.0]]), np.zeros(len(room), dtype=np.int64))
     # from (0.5, 0.5) + (1, 1) in the world to the next start (4, 1): ahead (north) 0, left (west) -2.5
@@ -286,7 +278,7 @@ def test_drift_correction_takes_the_heading_drift_out_of_the_drive():
     believed frame, points 20° off. The next run starts north-up; with the correction the vector is
     the true 3 m east, without it the drive is turned by the wrong end heading."""
     rng = np.random.default_rng(3)
-    room = _square(2.0, rng)
+    room = square_echoes(2.0, rng)
     drift = np.radians(20.0)
     before = Run(room, np.array([[0.0, 0.0, 0.0], [1.0, 1.0, drift]]), np.zeros(len(room), dtype=np.int64))  # truly facing east
     after = Run(room + [3.0, 0.0] - [4.0, 1.0], np.array([[0.0, 0.0, 0.0]]), np.zeros(len(room), dtype=np.int64))
