@@ -18,7 +18,7 @@ study's own tours: the same rooms, drawn from the same seeds, no simulation need
 estimate, not a proof: it ignores the drives' path lengths and headings and the sensor's actual
 noise (tours within ``delta_m`` may still differ a little in likelihood), and a tour that passes
 a room with no lookalike resolves at once. A small ``delta_m`` (a fifth of the test drives'
-spread, about 1.2 m per axis at the paper's test condition) makes it an optimistic ceiling:
+spread, about 1.2 m per axis at the paper's test condition, measured by hand on office_d) makes it an optimistic ceiling:
 alternatives further off are counted as resolved.
 
 Run: ``python -m gslbench.benchmark.measure.tour_ambiguity CONFIG --out DIR`` (a buildings config with
