@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -141,3 +142,21 @@ def test_room_without_free_space_is_refused(tmp_path):
     (tmp_path / "tiny.json").write_text(json.dumps({"name": "closet", "boundary": [[0, 0], [0.5, 0], [0.5, 0.5], [0, 0.5]]}))
     with pytest.raises(InputError, match="tiny.json: boundary: no free space"):
         generate(DatasetSpec(rooms=str(tmp_path), train_per_room=1, test_per_room=1))
+
+
+def test_room_models_are_built_once_per_room_and_radius_and_change_nothing(monkeypatch):
+    from gslbench.datasets.rooms import load_rooms
+    from gslbench.datasets.simulator import generate as gen
+
+    monkeypatch.setattr(gen, "_MODELS", {})
+    cold = generate(TINY)
+    assert len(gen._MODELS) == 10  # the ten built-in rooms, one radius
+    first, again = load_rooms("builtin")[0], load_rooms("builtin")[0]  # equal rooms, other objects
+    assert gen.room_model(first, 0.25) is gen.room_model(again, 0.25)
+    assert gen.room_model(first, 0.3) is not gen.room_model(first, 0.25)
+    moved = dataclasses.replace(first, boundary=first.boundary + 0.5)
+    assert gen.room_model(moved, 0.25) is not gen.room_model(first, 0.25)
+    assert _equal(cold, generate(TINY))  # warm: the same arrays
+    monkeypatch.setattr(gen, "MODEL_CACHE_SIZE", 3)
+    gen.room_model(moved, 0.4)
+    assert len(gen._MODELS) <= 3

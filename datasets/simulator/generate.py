@@ -8,6 +8,7 @@ test trajectories (paired draws). Sets are ordered train first, then test, room 
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
@@ -77,6 +78,31 @@ class RoomModel:
                 f"{room.source}: boundary: no free space for a robot of radius {radius:g} m; "
                 "make the room larger or the furniture sparser"
             )
+
+
+#: most room models :func:`room_model` keeps (a run's rooms, times the robot radii it uses)
+MODEL_CACHE_SIZE = 64
+_MODELS: dict[tuple[str, float], RoomModel] = {}
+
+
+def room_model(room: Room, radius: float) -> RoomModel:
+    """The room's model for a robot of ``radius``, built once per process.
+
+    A model is a pure function of the room (its name, source, boundary, obstacles and walls) and
+    the radius, and a run generates many datasets of the same rooms (one per seed and test
+    condition), so each process keeps the last :data:`MODEL_CACHE_SIZE` models it built.
+    """
+    digest = hashlib.sha256(f"{room.name}\0{room.source}\0".encode())
+    for part in (room.boundary, *room.obstacles, b"|", *room.walls):
+        digest.update(part if isinstance(part, bytes) else np.ascontiguousarray(part, dtype=np.float64).tobytes() + b";")
+    key = (digest.hexdigest(), float(radius))
+    model = _MODELS.get(key)
+    if model is None:
+        model = RoomModel(room, radius)
+        while len(_MODELS) >= MODEL_CACHE_SIZE:
+            _MODELS.pop(next(iter(_MODELS)))
+        _MODELS[key] = model
+    return model
 
 
 def simulate_run(model: RoomModel, keys: np.ndarray, corruption: Corruption, spec: DatasetSpec) -> SimulatedRun:
@@ -169,7 +195,7 @@ def simulate_sets(spec: DatasetSpec, splits: Sequence[str] = ("train", "test"), 
     ``rooms`` is the spec's room set if already loaded.
     """
     rooms = load_rooms(spec.rooms) if rooms is None else rooms
-    models = [RoomModel(r, spec.exploration.robot_radius_m) for r in rooms]
+    models = [room_model(r, spec.exploration.robot_radius_m) for r in rooms]
     for split in splits:
         if split not in SPLIT_IDS:
             raise InputError(f"split {split!r}: must be one of {', '.join(SPLIT_IDS)}")
