@@ -518,6 +518,7 @@ def test_a_one_method_study_pairs_its_best_variant_with_the_runner_up(tmp_path: 
     assert f"vs {ranked['variant'].iloc[1]}: they differ on" in line
 
 
+@pytest.mark.slow  # three whole reports with their figures (about 12 s): the full suite runs it
 def test_shortlist_section_shows_only_where_a_list_lost_a_true_room(tmp_path: Path) -> None:
     out = tmp_path / "results"
     db = build_fixture(out)
