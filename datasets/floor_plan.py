@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gslbench.datasets.errors import InputError
+
 
 @dataclass(frozen=True, eq=False)
 class OccupancyMap:
@@ -65,3 +67,29 @@ class OccupancyMap:
         """Room index of each point (-1 off the free space), shape ``xy.shape[:-1]``."""
         row, col, inside = self.cells(xy)
         return np.where(inside, self.room[row, col], -1)
+
+
+def check_floor_plan(method: str, floor_plan: object, labels: np.ndarray) -> OccupancyMap:
+    """The floor plan handed to ``fit`` of a method that knows it, checked against its labels.
+
+    Parameters
+    ----------
+    method : str
+        The method's registered name (for the message).
+    floor_plan : object
+        What ``fit`` was given as ``floor_plan``.
+    labels : ndarray
+        The training labels, which must index ``floor_plan.rooms``.
+
+    Raises
+    ------
+    InputError
+        One line: no :class:`OccupancyMap`, or labels outside its rooms.
+    """
+    if not isinstance(floor_plan, OccupancyMap):
+        raise InputError(f"fit: {method} knows the floor plan: give fit(X, y, floor_plan=OccupancyMap(...)); the harness "
+                         "hands it to methods that declare knows = {'floor_plan'}")
+    classes = np.unique(labels)
+    if len(classes) == 0 or classes.min() < 0 or classes.max() >= len(floor_plan.rooms):
+        raise InputError(f"fit: labels {classes.tolist()} must index the floor plan's {len(floor_plan.rooms)} rooms")
+    return floor_plan

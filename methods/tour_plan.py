@@ -35,7 +35,7 @@ import numpy as np
 from scipy import ndimage
 
 from gslbench.datasets.errors import InputError
-from gslbench.datasets.floor_plan import OccupancyMap
+from gslbench.datasets.floor_plan import OccupancyMap, check_floor_plan
 from gslbench.methods.constraints import Options
 from gslbench.methods.tour import TourClassifier, TourSets
 
@@ -123,13 +123,8 @@ class TourPlanClassifier(TourClassifier):
         floor_plan : OccupancyMap
             The building's plan (the harness hands it to a method that knows it).
         """
-        if not isinstance(floor_plan, OccupancyMap):
-            raise InputError("fit: tour_plan knows the floor plan: give fit(X, y, floor_plan=OccupancyMap(...)); the harness "
-                             "hands it to methods that declare knows = {'floor_plan'}")
         y = np.asarray(y)
-        labels = np.unique(y)
-        if len(labels) == 0 or labels.min() < 0 or labels.max() >= len(floor_plan.rooms):
-            raise InputError(f"fit: labels {labels.tolist()} must index the floor plan's {len(floor_plan.rooms)} rooms")
+        floor_plan = check_floor_plan("tour_plan", floor_plan, y)
         super().fit(X, y)
         pairs, _, moves = self._training_drives(X, y)
         if floor_plan.routes is not None:

@@ -48,15 +48,15 @@ def test_the_command_writes_its_tables_and_refuses_a_config_without_buildings(tm
     folder = write_building(tmp_path / "maps" / "corridor", *corridor_building())
     config = tmp_path / "tours.toml"
     config.write_text(f'[dataset]\nsource = "buildings"\nbuildings = "{folder.parent.name}"\nselect = ["corridor"]\n'
-                      "tour_rooms = [1, 2]\ntest_per_room = 2\nseeds = [0, 1]\n")
+                      "tour_rooms = [1, 2]\ntest_per_room = 2\nseeds = [0, 1]\n\n[[method]]\nname = \"tour\"\n")
     out = tmp_path / "out"
     assert _main([str(config), "--out", str(out)]) == 0
     rows = (out / "ambiguity.csv").read_text().splitlines()
     assert rows[0] == "building,tour_rooms,outline_tolerance_m,delta_m,ceiling" and len(rows) == 1 + 2 * 2 * 2
     assert "| corridor |" in (out / "ambiguity.md").read_text()
     bad = tmp_path / "bad.toml"
-    bad.write_text('[dataset]\nsource = "rooms"\n')
+    bad.write_text('[dataset]\nsource = "rooms"\n\n[[method]]\nname = "driftmatch"\n')
     capsys.readouterr()
     assert _main([str(bad), "--out", str(tmp_path / "nothing")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "source must be" in err and not (tmp_path / "nothing").exists()
+    assert err.count("\n") == 1 and 'must be "buildings"' in err and not (tmp_path / "nothing").exists()

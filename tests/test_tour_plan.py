@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy import ndimage
 
 from building_maps import corridor_building, write_building
 from square_rooms import square_echoes
@@ -30,10 +31,7 @@ def _plan(routes: set[tuple[int, int]] | None) -> OccupancyMap:
     for r, (x, y, side) in ROOMS.items():
         room[int(round((y + 1) / RES)) : int(round((y + 1 + side) / RES)), int(round((x + 1) / RES)) : int(round((x + 1 + side) / RES))] = r
     free = room >= 0
-    near = np.zeros_like(free)
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            near |= np.roll(np.roll(free, dr, axis=0), dc, axis=1)
+    near = ndimage.binary_dilation(free, structure=np.ones((3, 3), dtype=bool))
     return OccupancyMap(free=free, surface=near & ~free, room=room, rooms=tuple(f"room-{r}" for r in sorted(ROOMS)),
                         resolution=RES, origin=(-1.0, -1.0), routes=None if routes is None else frozenset(routes))
 

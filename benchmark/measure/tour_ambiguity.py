@@ -30,16 +30,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tomllib
 from pathlib import Path
 from typing import Sequence
 
 import numpy as np
-from shapely import affinity
 from shapely.geometry import Polygon
 
 from gslbench.datasets.buildings.building import Building
-from gslbench.datasets.buildings.lookalikes import AREA_RATIO, TOLERANCE_M, floor_outline
+from gslbench.datasets.buildings.lookalikes import TOLERANCE_M, close_pairs, floor_outline, translation_distance
 from gslbench.datasets.buildings.spec import BuildingsSpec
 from gslbench.datasets.buildings.tours import TOUR_SPLIT_ID, WALK, TourPlan
 from gslbench.datasets.errors import InputError
@@ -58,18 +56,12 @@ def translation_lookalikes(outlines: Sequence[Polygon], tolerance_m: float = TOL
     outlines : sequence of Polygon
         The rooms' floor outlines, class order.
     tolerance_m : float
-        Largest symmetric Hausdorff distance once the centroids coincide.
+        Largest :func:`~gslbench.datasets.buildings.lookalikes.translation_distance`.
     """
     out = [[i] for i in range(len(outlines))]
-    for i, a in enumerate(outlines):
-        for j in range(i + 1, len(outlines)):
-            b = outlines[j]
-            if abs(a.area - b.area) > AREA_RATIO * max(a.area, b.area):
-                continue
-            moved = affinity.translate(b, a.centroid.x - b.centroid.x, a.centroid.y - b.centroid.y)
-            if a.hausdorff_distance(moved) <= tolerance_m:
-                out[i].append(j)
-                out[j].append(i)
+    for i, j, _ in close_pairs(outlines, tolerance_m, translation_distance):
+        out[i].append(j)
+        out[j].append(i)
     return out
 
 
@@ -129,17 +121,14 @@ def building_ceilings(building: Building, spec: BuildingsSpec, seeds: Sequence[i
     return out
 
 
-def _specs(config: Path) -> tuple[BuildingsSpec, list[int], list[int]]:
-    """The config's buildings spec (its ``tour_rooms`` list aside), seeds and tour lengths."""
-    with config.open("rb") as f:
-        table = dict(tomllib.load(f).get("dataset", {}))
-    if table.get("source") != "buildings" or not isinstance(table.get("buildings"), str):
-        raise InputError("[dataset] source must be \"buildings\" with a buildings folder (tours live in real buildings)")
-    lengths = table.pop("tour_rooms", [1])
-    lengths = lengths if isinstance(lengths, list) else [lengths]
-    seeds = table.get("seeds", [0])
-    table["buildings"] = str((config.parent / table["buildings"]).resolve())
-    return BuildingsSpec.from_mapping(table, f"{config} [dataset]"), list(seeds), [int(k) for k in lengths]
+def _study(config: Path) -> tuple[BuildingsSpec, list[int], list[int]]:
+    """The config's buildings spec, seeds and tour lengths, read as ``gslbench run`` reads them."""
+    from gslbench.benchmark.harness.config import load_config
+
+    loaded = load_config(config)
+    if loaded.source.name != "buildings":
+        raise InputError(f"{config}: [dataset] source = {loaded.source.name!r}: must be \"buildings\" (tours live in real buildings)")
+    return loaded.source.spec, list(loaded.seeds), sorted(loaded.source.tour_rooms)
 
 
 def _main(argv: Sequence[str] | None = None) -> int:
@@ -151,9 +140,9 @@ def _main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--out", required=True, help="folder for ambiguity.md and ambiguity.csv")
     args = ap.parse_args(argv)
     try:
-        spec, seeds, lengths = _specs(args.config)
-    except (InputError, OSError, tomllib.TOMLDecodeError, KeyError) as exc:
-        print(f"tour_ambiguity: error: {args.config}: {exc}", file=sys.stderr)
+        spec, seeds, lengths = _study(args.config)
+    except InputError as exc:
+        print(f"tour_ambiguity: error: {exc}", file=sys.stderr)
         return 2
     rows = []
     for building in spec.load():

@@ -12,6 +12,8 @@ then finds too). Rooms whose areas differ by more than 10 % are not compared.
 
 from __future__ import annotations
 
+from typing import Callable, Sequence
+
 import numpy as np
 from shapely import affinity
 from shapely.geometry import Polygon
@@ -55,19 +57,33 @@ def outline_distance(a: Polygon, b: Polygon) -> float:
     return float(best)
 
 
-def lookalike_pairs(building: Building, tolerance_m: float = TOLERANCE_M) -> list[tuple[BuildingRoom, BuildingRoom, float]]:
-    """Every pair of kept rooms of a building that look alike, with their outline distance."""
-    outlines = [floor_outline(building, r) for r in building.rooms]
+def translation_distance(a: Polygon, b: Polygon) -> float:
+    """Symmetric Hausdorff distance between the outlines once their centroids coincide, without
+    rotation (a robot that knows north cannot take a room for a turned copy of it)."""
+    moved = affinity.translate(b, a.centroid.x - b.centroid.x, a.centroid.y - b.centroid.y)
+    return float(a.boundary.hausdorff_distance(moved.boundary))
+
+
+def close_pairs(outlines: Sequence[Polygon], tolerance_m: float,
+                distance: Callable[[Polygon, Polygon], float] = outline_distance) -> list[tuple[int, int, float]]:
+    """Every index pair ``(i, j)``, ``i < j``, of outlines within ``tolerance_m`` by ``distance``, with
+    that distance; outlines whose areas differ by more than :data:`AREA_RATIO` are not compared."""
     pairs = []
     for i, a in enumerate(outlines):
         for j in range(i + 1, len(outlines)):
             b = outlines[j]
             if abs(a.area - b.area) > AREA_RATIO * max(a.area, b.area):
                 continue
-            d = outline_distance(a, b)
+            d = distance(a, b)
             if d <= tolerance_m:
-                pairs.append((building.rooms[i], building.rooms[j], d))
+                pairs.append((i, j, d))
     return pairs
+
+
+def lookalike_pairs(building: Building, tolerance_m: float = TOLERANCE_M) -> list[tuple[BuildingRoom, BuildingRoom, float]]:
+    """Every pair of kept rooms of a building that look alike, with their outline distance."""
+    outlines = [floor_outline(building, r) for r in building.rooms]
+    return [(building.rooms[i], building.rooms[j], d) for i, j, d in close_pairs(outlines, tolerance_m)]
 
 
 def lookalike_groups(pairs: list[tuple[BuildingRoom, BuildingRoom, float]]) -> list[list[BuildingRoom]]:

@@ -8,7 +8,6 @@ test trajectories (paired draws). Sets are ordered train first, then test, room 
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
@@ -17,7 +16,7 @@ import numpy as np
 from gslbench.datasets.characters import IMAGE_SHAPE, room_character
 from gslbench.datasets.simulator.corruption import FURNITURE, SONAR, stream_keys
 from gslbench.datasets.simulator.cspace import FreeSpace, free_space
-from gslbench.datasets.dataset import Dataset
+from gslbench.datasets.dataset import Dataset, content_checksum
 from gslbench.datasets.errors import InputError
 from gslbench.datasets.simulator.furniture import change_furniture
 from gslbench.datasets.simulator.robot import MAX_FIRINGS, ROTATION_ERROR_MODES, explore
@@ -92,10 +91,9 @@ def room_model(room: Room, radius: float) -> RoomModel:
     the radius, and a run generates many datasets of the same rooms (one per seed and test
     condition), so each process keeps the last :data:`MODEL_CACHE_SIZE` models it built.
     """
-    digest = hashlib.sha256(f"{room.name}\0{room.source}\0".encode())
-    for part in (room.boundary, *room.obstacles, b"|", *room.walls):
-        digest.update(part if isinstance(part, bytes) else np.ascontiguousarray(part, dtype=np.float64).tobytes() + b";")
-    key = (digest.hexdigest(), float(radius))
+    parts = {"name": np.array(room.name), "source": np.array(room.source), "boundary": room.boundary,
+             **{f"obstacle {i}": o for i, o in enumerate(room.obstacles)}, **{f"wall {i}": w for i, w in enumerate(room.walls)}}
+    key = (content_checksum(parts), float(radius))
     model = _MODELS.get(key)
     if model is None:
         model = RoomModel(room, radius)

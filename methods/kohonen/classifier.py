@@ -21,7 +21,6 @@ shift and score as a brute-force loop) but fast.
 
 from __future__ import annotations
 
-import hashlib
 import math
 from dataclasses import dataclass
 from typing import Any, Sequence
@@ -60,9 +59,9 @@ class FineShifted:
         The search's best score of each cloud for each room (``inf`` where none was searched),
         bit for bit the score that recall computes for that move, so that recall need not
         compute it again; None: not kept (no fine shifting).
-    nodes_digest : str or None
-        Which maps ``scores`` belong to (:func:`_nodes_digest` of the estimator's ``nodes_``):
-        recall uses them only for the same maps.
+    maps : list of ndarray or None
+        The estimator's ``nodes_`` that ``scores`` were searched on: recall uses the scores only
+        when its own ``nodes_`` is that very list (a refit or another estimator has another).
     """
 
     clouds: list[np.ndarray]
@@ -70,7 +69,7 @@ class FineShifted:
     rotations_deg: np.ndarray
     shortlisted: np.ndarray | None = None
     scores: np.ndarray | None = None
-    nodes_digest: str | None = None
+    maps: list[np.ndarray] | None = None
 
     def __len__(self) -> int:
         return len(self.clouds)
@@ -381,7 +380,7 @@ class KohonenClassifier(CloudMethod):
                     rotations[i, r] = self.rotations_[found.index[0] // len(self.shifts_)]
                     best[i, r] = found.scores[0]
             return FineShifted(clouds=clouds, shifts=shifts, rotations_deg=rotations, shortlisted=shortlisted, scores=best,
-                               nodes_digest=_nodes_digest(self.nodes_))
+                               maps=self.nodes_)
         return FineShifted(clouds=clouds, shifts=shifts, rotations_deg=rotations, shortlisted=shortlisted)
 
     def scores(self, X: Sequence[np.ndarray] | FineShifted) -> np.ndarray:
@@ -402,7 +401,7 @@ class KohonenClassifier(CloudMethod):
         if moved.shifts.shape[1:] != (len(self.nodes_), 2):
             raise InputError(f"X holds moves for {moved.shifts.shape[1]} rooms, this estimator knows {len(self.nodes_)}; "
                              "prepare X with this fitted estimator")
-        if moved.scores is not None and moved.nodes_digest == _nodes_digest(self.nodes_):
+        if moved.scores is not None and moved.maps is self.nodes_:
             return moved.scores.copy()
         out = np.full((len(moved), len(self.nodes_)), np.inf)
         for i, cloud in enumerate(moved.clouds):
@@ -436,15 +435,6 @@ class KohonenClassifier(CloudMethod):
         total = sum(layer["connections"] for layer in layers.values())
         pruned = 2 * int(self.weights_.shape[0] * self.weights_.shape[1]) - total  # two weights per pruned node
         return Synapses(connections=total, free_parameters=total, layers=layers, pruned_connections=pruned)
-
-
-def _nodes_digest(nodes: Sequence[np.ndarray]) -> str:
-    """A digest of every room's map (their nodes' coordinates, in order)."""
-    h = hashlib.sha256()
-    for n in nodes:
-        h.update(np.ascontiguousarray(n, dtype=np.float64).tobytes())
-        h.update(b"|")
-    return h.hexdigest()
 
 
 def _nearest(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:

@@ -21,7 +21,7 @@ from scipy import ndimage
 
 from gslbench.datasets.dataset import Run
 from gslbench.datasets.errors import InputError
-from gslbench.datasets.floor_plan import OccupancyMap
+from gslbench.datasets.floor_plan import OccupancyMap, check_floor_plan
 from gslbench.methods.base import Method
 from gslbench.methods.mcl.odometry import Firings, firings
 from gslbench.methods.constraints import RANDOM_STATE, Integer, Options, Real
@@ -218,12 +218,9 @@ class MCLClassifier(Method):
             The room set's occupancy map.
         """
         self.check_params()
-        if not isinstance(floor_plan, OccupancyMap):
-            raise InputError("fit: mcl knows the floor plan: give fit(X, y, floor_plan=OccupancyMap(...)); the harness hands it to methods that declare knows = {'floor_plan'}")
         y = np.asarray(y)
+        floor_plan = check_floor_plan("mcl", floor_plan, y)
         self.classes_ = np.unique(y)
-        if len(self.classes_) == 0 or self.classes_.min() < 0 or self.classes_.max() >= len(floor_plan.rooms):
-            raise InputError(f"fit: labels {self.classes_.tolist()} must index the floor plan's {len(floor_plan.rooms)} rooms")
         from gslbench.methods.mcl.sensor import LikelihoodField
 
         self.field_ = LikelihoodField.of(floor_plan, float(self.max_distance_m))
