@@ -7,10 +7,10 @@ import pytest
 
 from gslbench.benchmark.perf.recall_baseline import baseline_class
 from gslbench.methods.drift.classifier import DriftMatchClassifier
-from gslbench.methods.drift.fields import Field
+from gslbench.methods.drift.fields import Field, rigid_search
 from gslbench.methods.drift.frontier import FrontierMatchClassifier
 from gslbench.methods.drift.global_search import CoarsePyramids, _best_lags, cloud_cells
-from gslbench.methods.drift.placement import numpy_sum
+from gslbench.methods.drift.placement import numpy_sum, rigid_search_rotated
 from gslbench.methods.tiny_rooms import tiny_rooms
 
 
@@ -63,3 +63,54 @@ def test_branch_and_bound_finds_the_dense_correlations_maximum():
             dense = np.array([[np.sum(w * padded[cy + ly + cc, cx + lx + cc]) for lx in range(-cc, nx)] for ly in range(-cc, ny)])
             assert best[r, a] == pytest.approx(dense.max(), rel=1e-12)
             assert dense[lag_y[r, a] + cc, lag_x[r, a] + cc] == pytest.approx(dense.max(), rel=1e-12)
+
+
+@pytest.mark.parametrize("integer_field", [False, True])
+def test_rigid_search_rotated_equals_rigid_search(integer_field):
+    """Cells found once per shift coordinate: the same transform and score as ``fields.rigid_search``, ties included.
+
+    An integer-valued field makes many shifts tie (the first must win); the cloud reaches past
+    the field's edges (points off the field add nothing).
+    """
+    rng = np.random.default_rng(7)
+    values = rng.integers(0, 3, (23, 31)).astype(float) if integer_field else rng.gamma(0.5, 1.0, (23, 31))
+    x0, y0, cell = -0.3, 0.2, 0.05
+    for trial in range(20):
+        px = rng.uniform(-0.4, 1.8, 150)
+        py = rng.uniform(0.0, 1.5, 150)
+        base = np.array([rng.uniform(-0.2, 0.2), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)])
+        angles = np.radians(np.arange(-2.5, 2.5 + 1e-9, 1.0)) if trial % 2 else np.zeros(1)
+        step = (0.125, 0.05, 0.03)[trial % 3]
+        grid = step * np.arange(-4, 5)
+        shifts = np.array(np.meshgrid(grid, grid)).reshape(2, -1).T.copy()
+        expected = rigid_search(px, py, base, angles, shifts, values, x0, y0, 1.0 / cell)
+        got = rigid_search_rotated(px, py, base, angles, shifts, values, x0, y0, 1.0 / cell)
+        assert np.array_equal(got[0], expected[0]) and got[1] == expected[1], trial
+
+
+def _cloud_cells_reference(points, radius, cell, angles):
+    """The distinct occupied cells and their counts per angle, by ``np.unique`` (raster order)."""
+    cc = int(np.ceil(2 * radius / cell))
+    centre = points.mean(axis=0)
+    out = []
+    for a in angles:
+        c, s = np.cos(a), np.sin(a)
+        dx, dy = points[:, 0] - centre[0], points[:, 1] - centre[1]
+        ix = np.floor((c * dx - s * dy + radius) / cell).astype(np.int64)
+        iy = np.floor((s * dx + c * dy + radius) / cell).astype(np.int64)
+        inside = (ix >= 0) & (ix < cc) & (iy >= 0) & (iy < cc)
+        keys, counts = np.unique(iy[inside] * cc + ix[inside], return_counts=True)
+        out.append((np.column_stack(np.divmod(keys, cc)), counts.astype(float)))
+    return out
+
+
+def test_cloud_cells_are_the_distinct_occupied_cells():
+    rng = np.random.default_rng(11)
+    points = rng.normal(0, 2.0, (300, 2))
+    angles = np.radians([-40.0, 0.0, 17.0, 90.0])
+    cells, weights, counts = cloud_cells(points, 3.0, 0.5, angles)  # some points fall outside the square
+    for a, (ref_cells, ref_counts) in enumerate(_cloud_cells_reference(points, 3.0, 0.5, angles)):
+        assert counts[a] == len(ref_cells) < len(points)
+        assert np.array_equal(cells[a, :counts[a]], ref_cells)
+        assert np.array_equal(weights[a, :counts[a]], ref_counts)
+        assert weights[a, counts[a]:].sum() == 0

@@ -121,14 +121,15 @@ class CoarsePyramids:
     """Every room's coarse field as max-pooled pyramids, for the branch-and-bound global search.
 
     Level ``l`` of a room holds, at each cell, the largest field value of the ``2**l`` x ``2**l``
-    block of cells from it (level 0: the field itself, float32 as the FFT bank's), on the field
+    block of cells from it (level 0: the field itself, rounded to float32 as the FFT bank's, then
+    held as float64, which the bounds read faster and which changes no value), on the field
     padded with ``cloud_cells`` zero cells on every side, so that the score bound of a block of
     lags is one lookup per occupied cloud cell (Olson, "Real-time correlative scan matching",
     ICRA 2009).
 
     Attributes
     ----------
-    values : ndarray of shape (total,), float32
+    values : ndarray of shape (total,), float64
         Every room's levels, row-major, one room after the other.
     offsets : ndarray of shape (n_rooms,), int64
     shapes : ndarray of shape (n_rooms, 4), int64
@@ -163,9 +164,9 @@ class CoarsePyramids:
         sizes = np.array([len(p) for p in parts], dtype=np.int64)
         offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
         # zeros past the end: the children of a block at the lattice's edge are read before the ones
-        # past the lags are dropped (``_bounds4``), up to half a top block further
+        # past the lags are dropped (``_best_lag``), up to half a top block further
         tail = np.zeros((1 << levels) * (max(s[3] for s in shapes) + 1), dtype=np.float32)
-        return cls(np.concatenate(parts + [tail]), offsets, np.array(shapes, dtype=np.int64).reshape(-1, 4), cc, levels)
+        return cls(np.concatenate(parts + [tail]).astype(np.float64), offsets, np.array(shapes, dtype=np.int64).reshape(-1, 4), cc, levels)
 
 
 def cloud_cells(points: np.ndarray, radius: float, cell: float, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -190,37 +191,39 @@ def cloud_cells(points: np.ndarray, radius: float, cell: float, angles: np.ndarr
     inside = (ix >= 0) & (ix < cc) & (iy >= 0) & (iy < cc)
     key = np.where(inside, iy * cc + ix, cc * cc)
     key.sort(axis=1)
-    n_angles, n = key.shape
-    first = np.ones(key.shape, dtype=bool)
-    first[:, 1:] = key[:, 1:] != key[:, :-1]
-    first &= key < cc * cc
-    counts = first.sum(axis=1)
-    cells = np.zeros((n_angles, n, 2), dtype=np.int64)
-    weights = np.zeros((n_angles, n))
-    for a in range(n_angles):
-        starts = np.flatnonzero(first[a])
-        ends = np.append(starts[1:], np.searchsorted(key[a], cc * cc))
-        cells[a, :len(starts), 0], cells[a, :len(starts), 1] = np.divmod(key[a, starts], cc)
-        weights[a, :len(starts)] = ends - starts
-    return cells, weights, counts.astype(np.int64)
+    cells = np.zeros((key.shape[0], key.shape[1], 2), dtype=np.int64)
+    weights = np.zeros(key.shape)
+    counts = np.zeros(key.shape[0], dtype=np.int64)
+    _runs(key, cc, cells, weights, counts)
+    return cells, weights, counts
 
 
 @numba.njit(cache=True)
-def _bound(values, base, W, flat, weights, n, oy, ox):
-    """Sum over the cloud's cells (``flat``: ``iy * W + ix``) of weight x the level's value at cell + offset (float64, cell order)."""
-    total = 0.0
-    start = base + oy * W + ox
-    for c in range(n):
-        total += weights[c] * values[start + flat[c]]
-    return total
+def _runs(key, cc, cells, weights, counts):
+    """Per row of sorted cell keys (``iy * cc + ix``; ``cc * cc``: outside): the distinct cells, their point counts, how many."""
+    for a in range(key.shape[0]):
+        m = 0
+        for k in range(key.shape[1]):
+            v = key[a, k]
+            if v >= cc * cc:
+                break
+            if k > 0 and v == key[a, k - 1]:
+                weights[a, m - 1] += 1.0
+                continue
+            cells[a, m, 0], cells[a, m, 1] = v // cc, v % cc
+            weights[a, m] = 1.0
+            m += 1
+        counts[a] = m
 
 
 @numba.njit(cache=True)
-def _bounds4(values, base, W, flat, weights, n, oy, ox, half, out):
-    """``_bound`` of the four children ``(oy, ox) + (0 | half, 0 | half)`` in one pass over the cells (the same sums)."""
+def _sums4(values, flat, weights, n, s0, s1, s2, s3, out):
+    """Sums over the cloud's cells (``flat``: ``iy * W + ix``) of weight x ``values[start + flat]``, for four starts at once.
+
+    Each sum is float64 in cell order, so that it is the same float whichever other starts it
+    shares the pass with (the four independent sums only overlap in time).
+    """
     t0 = t1 = t2 = t3 = 0.0
-    s0 = base + oy * W + ox
-    s1, s2, s3 = s0 + half, s0 + half * W, s0 + half * W + half
     for c in range(n):
         w, f = weights[c], flat[c]
         t0 += w * values[s0 + f]
@@ -231,52 +234,81 @@ def _bounds4(values, base, W, flat, weights, n, oy, ox, half, out):
 
 
 @numba.njit(cache=True)
-def _best_lag(values, offset, ny, nx, H, W, flat, weights, n, cc, size, init_y, init_x, levels):
+def _workspace(n_top, levels):
+    """Work arrays of :func:`_best_lag` for a room of ``n_top`` top-level blocks, allocated once per room.
+
+    ``(stack, istack, tb, order, four, cb, starts, wys, wxs, cy, cx, corder)``: the search stack
+    (bounds; level, lag y, lag x), the top level's bounds and their order, and small buffers.
+    """
+    rows = n_top + 16 * levels
+    f4 = np.empty((2, 4))
+    i4 = np.empty((6, 4), dtype=np.int64)
+    return (np.empty(rows), np.empty((rows, 3), dtype=np.int64), np.empty(n_top), np.empty(n_top, dtype=np.int64),
+            f4[0], f4[1], i4[0], i4[1], i4[2], i4[3], i4[4], i4[5])
+
+
+@numba.njit(cache=True)
+def _ascending(b, n, order):
+    """``order[:n]``: the indices of ``b[:n]`` in ascending order (insertion sort, no allocation; n is small)."""
+    for i in range(n):
+        j = i
+        while j > 0 and b[order[j - 1]] > b[i]:
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = i
+
+
+@numba.njit(cache=True)
+def _best_lag(values, offset, ny, nx, H, W, flat, weights, n, cc, size, init_y, init_x, levels, work):
     """The lag of largest correlation over ``[-cc, ny - 1] x [-cc, nx - 1]``, exact, by branch and bound.
 
     Depth first from the top level's blocks, children in descending bound order; a block whose
     bound is below the best exact score so far is dropped (bounds are sums of larger terms in
-    the same order, so never below the exact score). Starts from the exact score at
-    ``(init_y, init_x)``; ties go to the FFT's order (``lag mod size``, row-major).
+    the same order, so never below the exact score). Starts from the exact scores around
+    ``(init_y, init_x)``; ties go to the FFT's order (``lag mod size``, row-major). The blocks
+    holding the best lag are never dropped, so neither the start nor the order of search
+    changes the result. ``work``: :func:`_workspace` of this room.
     """
+    stack, istack, tb, order, four, cb, starts, wys, wxs, cy, cx, corder = work
     top = levels - 1
     side = 1 << top
     plane = H * W
-    nby = (ny + cc + side - 1) // side
     nbx = (nx + cc + side - 1) // side
-    cap = nby * nbx + 4 * top * 4 + 16
-    sb = np.empty(cap)
-    sl = np.empty(cap, dtype=np.int64)
-    sy = np.empty(cap, dtype=np.int64)
-    sx = np.empty(cap, dtype=np.int64)
-    tb = np.empty(nby * nbx)
-    ty = np.empty(nby * nbx, dtype=np.int64)
-    tx = np.empty(nby * nbx, dtype=np.int64)
-    k = 0
-    for by in range(nby):
-        for bx in range(nbx):
-            ty[k], tx[k] = -cc + by * side, -cc + bx * side
-            tb[k] = _bound(values, offset + top * plane, W, flat, weights, n, ty[k] + cc, tx[k] + cc)
-            k += 1
-    top_order = np.argsort(tb)
+    n_top = tb.shape[0]
+    base = offset + top * plane
+    for k0 in range(0, n_top, 4):  # the top level's bounds, four blocks per pass over the cells
+        for q in range(4):
+            by, bx = divmod(min(k0 + q, n_top - 1), nbx)
+            starts[q] = base + by * side * W + bx * side  # block (-cc + by side, -cc + bx side), padded by cc
+        _sums4(values, flat, weights, n, starts[0], starts[1], starts[2], starts[3], four)
+        for q in range(min(4, n_top - k0)):
+            tb[k0 + q] = four[q]
+    _ascending(tb, n_top, order)
     m = 0
-    for i in top_order:
-        sb[m], sl[m], sy[m], sx[m] = tb[i], top, ty[i], tx[i]
+    for i in order:
+        by, bx = divmod(i, nbx)
+        stack[m] = tb[i]
+        istack[m, 0], istack[m, 1], istack[m, 2] = top, -cc + by * side, -cc + bx * side
         m += 1
     best, bkey, bly, blx = -np.inf, 0, init_y, init_x
-    for wy in range(max(init_y - 1, -cc), min(init_y + 1, ny - 1) + 1):  # warm start: the lags around the hint
-        for wx in range(max(init_x - 1, -cc), min(init_x + 1, nx - 1) + 1):
-            b = _bound(values, offset, W, flat, weights, n, wy + cc, wx + cc)
+    y_lo, y_hi = max(init_y - 1, -cc), min(init_y + 1, ny - 1)
+    x_lo, x_hi = max(init_x - 1, -cc), min(init_x + 1, nx - 1)
+    n_warm = (y_hi - y_lo + 1) * (x_hi - x_lo + 1)
+    for k0 in range(0, n_warm, 4):  # warm start: the exact scores of the lags around the hint, four per pass
+        for q in range(4):
+            k = min(k0 + q, n_warm - 1)
+            dy, dx = divmod(k, x_hi - x_lo + 1)
+            wys[q], wxs[q] = y_lo + dy, x_lo + dx
+            starts[q] = offset + (wys[q] + cc) * W + wxs[q] + cc
+        _sums4(values, flat, weights, n, starts[0], starts[1], starts[2], starts[3], four)
+        for q in range(min(4, n_warm - k0)):
+            b, wy, wx = four[q], wys[q], wxs[q]
             key = (wy % size) * size + (wx % size)
             if b > best or (b == best and key < bkey):
                 best, bkey, bly, blx = b, key, wy, wx
-    cb = np.empty(4)
-    four = np.empty(4)
-    cy = np.empty(4, dtype=np.int64)
-    cx = np.empty(4, dtype=np.int64)
     while m > 0:
         m -= 1
-        b, lev, ly, lx = sb[m], sl[m], sy[m], sx[m]
+        b, lev, ly, lx = stack[m], istack[m, 0], istack[m, 1], istack[m, 2]
         if b < best:
             continue
         if lev == 0:
@@ -285,7 +317,8 @@ def _best_lag(values, offset, ny, nx, H, W, flat, weights, n, cc, size, init_y, 
                 best, bkey, bly, blx = b, key, ly, lx
             continue
         half = 1 << (lev - 1)
-        _bounds4(values, offset + (lev - 1) * plane, W, flat, weights, n, ly + cc, lx + cc, half, four)
+        s0 = offset + (lev - 1) * plane + (ly + cc) * W + lx + cc
+        _sums4(values, flat, weights, n, s0, s0 + half, s0 + half * W, s0 + half * W + half, four)
         q = 0
         for dy in range(2):
             for dx in range(2):
@@ -294,9 +327,12 @@ def _best_lag(values, offset, ny, nx, H, W, flat, weights, n, cc, size, init_y, 
                     cb[q] = four[2 * dy + dx]
                     cy[q], cx[q] = y2, x2
                     q += 1
-        for i in np.argsort(cb[:q]):
+        _ascending(cb, q, corder)
+        for t in range(q):
+            i = corder[t]
             if cb[i] >= best:
-                sb[m], sl[m], sy[m], sx[m] = cb[i], lev - 1, cy[i], cx[i]
+                stack[m] = cb[i]
+                istack[m, 0], istack[m, 1], istack[m, 2] = lev - 1, cy[i], cx[i]
                 m += 1
     return best, bly, blx
 
@@ -308,15 +344,18 @@ def _best_lags(values, offsets, shapes, rooms, cells, weights, counts, cc, size,
     best = np.empty((n_rooms, n_angles))
     lag_y = np.zeros((n_rooms, n_angles), dtype=np.int64)
     lag_x = np.zeros((n_rooms, n_angles), dtype=np.int64)
+    side = 1 << (levels - 1)
+    flat = np.empty(cells.shape[1], dtype=np.int64)
     for v in range(n_rooms):
         r = rooms[v]
         ny, nx, H, W = shapes[r, 0], shapes[r, 1], shapes[r, 2], shapes[r, 3]
+        work = _workspace(((ny + cc + side - 1) // side) * ((nx + cc + side - 1) // side), levels)
         iy, ix = 0, 0
-        flat = np.empty(cells.shape[1], dtype=np.int64)
         for a in range(n_angles):
             for c in range(counts[a]):
                 flat[c] = cells[a, c, 0] * W + cells[a, c, 1]
-            b, iy, ix = _best_lag(values, offsets[r], ny, nx, H, W, flat, weights[a], counts[a], cc, size, iy, ix, levels)
+            b, iy, ix = _best_lag(values, offsets[r], ny, nx, H, W, flat, weights[a], counts[a], cc, size, iy, ix, levels,
+                                  work)
             best[v, a], lag_y[v, a], lag_x[v, a] = b, iy, ix
     return best, lag_y, lag_x
 

@@ -84,25 +84,47 @@ def numpy_sum(a):
 
 
 @numba.njit(cache=True)
-def _shifted_sum(ux, uy, tx, ty, values, x0, y0, inv_h):
-    """``fields._sum_values`` of points already rotated (``ux = c px - s py``, ...), moved by ``(tx, ty)``.
+def _distinct(v):
+    """The distinct values of ``v`` in order of first appearance, and each entry's index among them."""
+    values = np.empty(v.shape[0])
+    index = np.empty(v.shape[0], dtype=np.int64)
+    m = 0
+    for i in range(v.shape[0]):
+        found = -1
+        for q in range(m):
+            if values[q] == v[i]:
+                found = q
+                break
+        if found < 0:
+            values[m] = v[i]
+            found = m
+            m += 1
+        index[i] = found
+    return values[:m], index
 
-    ``_sum_values`` evaluates ``(c * px - s * py) + tx``: the rotated part computed once per
-    rotation and added here is the same float, so the sum is the same to the last bit.
+
+@numba.njit(cache=True)
+def _cells(u, t, lo, inv_h, n_cells, scale, out):
+    """``out[k] = floor((u[k] + t - lo) * inv_h) * scale`` where that cell lies on ``[0, n_cells)``, else -1.
+
+    ``fields._sum_values`` finds a point's cell as ``floor((x - x0) * inv_h)`` with
+    ``x = (c px - s py) + tx``: with ``u`` the rotated part, the same floats.
     """
-    ny, nx = values.shape
-    total = 0.0
-    for k in range(ux.shape[0]):
-        i = int(np.floor((ux[k] + tx - x0) * inv_h))
-        j = int(np.floor((uy[k] + ty - y0) * inv_h))
-        if 0 <= i < nx and 0 <= j < ny:
-            total += values[j, i]
-    return total
+    for k in range(u.shape[0]):
+        i = int(np.floor((u[k] + t - lo) * inv_h))
+        out[k] = i * scale if 0 <= i < n_cells else -1
 
 
 @numba.njit(cache=True)
 def rigid_search_rotated(px, py, base, angles, shifts, values, x0, y0, inv_h):
-    """``fields.rigid_search`` with each rotation of the points computed once, not once per shift (same result)."""
+    """``fields.rigid_search``, the same result, with each point's cell found once per rotation and shift coordinate.
+
+    For a rotation, a point's column depends only on the shift's x and its row only on the
+    shift's y, so both are found once per distinct shift coordinate (not once per shift), with
+    ``_sum_values``'s arithmetic; each shift's sum then adds the same cells' values in the same
+    point order (the same float), and shifts are compared in their order under the same strict
+    ``>``.
+    """
     c0, s0 = np.cos(base[0]), np.sin(base[0])
     n = px.shape[0]
     qx = np.empty(n)
@@ -111,6 +133,13 @@ def rigid_search_rotated(px, py, base, angles, shifts, values, x0, y0, inv_h):
         qx[k] = c0 * px[k] - s0 * py[k] + base[1]
         qy[k] = s0 * px[k] + c0 * py[k] + base[2]
     cx, cy = qx.mean(), qy.mean()
+    ny, nx = values.shape
+    flat = values.ravel()
+    xs, x_of = _distinct(shifts[:, 0])
+    ys, y_of = _distinct(shifts[:, 1])
+    cols = np.empty((xs.shape[0], n), dtype=np.int64)
+    rows = np.empty((ys.shape[0], n), dtype=np.int64)
+    sums = np.empty((ys.shape[0], xs.shape[0]))
     best = -np.inf
     ba, btx, bty = base[0], base[1], base[2]
     ux = np.empty(n)
@@ -121,8 +150,21 @@ def rigid_search_rotated(px, py, base, angles, shifts, values, x0, y0, inv_h):
             ux[k] = c * qx[k] - s * qy[k]
             uy[k] = s * qx[k] + c * qy[k]
         rx, ry = cx - (c * cx - s * cy), cy - (s * cx + c * cy)
+        for q in range(xs.shape[0]):
+            _cells(ux, rx + xs[q], x0, inv_h, nx, 1, cols[q])
+        for q in range(ys.shape[0]):
+            _cells(uy, ry + ys[q], y0, inv_h, ny, nx, rows[q])
+        for b in range(ys.shape[0]):
+            row = rows[b]
+            for q in range(xs.shape[0]):
+                col = cols[q]
+                total = 0.0
+                for k in range(n):
+                    if row[k] >= 0 and col[k] >= 0:
+                        total += flat[row[k] + col[k]]
+                sums[b, q] = total
         for m in range(shifts.shape[0]):
-            sc = _shifted_sum(ux, uy, rx + shifts[m, 0], ry + shifts[m, 1], values, x0, y0, inv_h)
+            sc = sums[y_of[m], x_of[m]]
             if sc > best:
                 best = sc
                 ba = base[0] + a
