@@ -181,6 +181,8 @@ def build_parser() -> argparse.ArgumentParser:
     perf.add_argument("--sets", type=int, default=None, help="recall: test sets timed per N (default 60)")
     perf.add_argument("--n", default=None, help="recall: room counts, comma-separated, 'all' for every room (default 10,20,30,100,all)")
     perf.add_argument("--methods", default=None, help="recall: the methods timed, comma-separated (default: every one)")
+    perf.add_argument("--repeat", type=int, default=None,
+                      help="recall: passes over the test sets per variant, the least time kept (default 1)")
     return parser
 
 
@@ -231,7 +233,7 @@ def dispatch(args: argparse.Namespace) -> int:
     if args.command == "perf":
         from gslbench.benchmark.perf.command import perf_command
 
-        return perf_command(args.sections, sets=args.sets, sizes=args.n, methods=args.methods)
+        return perf_command(args.sections, sets=args.sets, sizes=args.n, methods=args.methods, repeat=args.repeat)
     raise AssertionError(args.command)
 
 

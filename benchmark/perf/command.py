@@ -18,19 +18,21 @@ SECTIONS: dict[str, str] = {
 }
 
 
-def perf_command(sections: list[str], sets: int | None = None, sizes: str | None = None, methods: str | None = None) -> int:
+def perf_command(sections: list[str], sets: int | None = None, sizes: str | None = None, methods: str | None = None,
+                 repeat: int | None = None) -> int:
     """Run the named sections (all when empty); return 0.
 
-    ``sets``, ``sizes`` and ``methods`` (``--sets``, ``--n``: comma-separated room counts or ``all``,
-    ``--methods``: comma-separated method names) are the ``recall`` section's options; given
-    without it, they are refused.
+    ``sets``, ``sizes``, ``methods`` and ``repeat`` (``--sets``, ``--n``: comma-separated room counts
+    or ``all``, ``--methods``: comma-separated method names, ``--repeat``: passes per variant) are
+    the ``recall`` section's options; given without it, they are refused.
     """
     chosen = sections or list(SECTIONS)
     for name in chosen:
         if name not in SECTIONS:
             raise InputError(f"perf section {name!r} unknown; choose from: {', '.join(SECTIONS)}")
-    if (sets is not None or sizes is not None or methods is not None) and "recall" not in chosen:
-        raise InputError("--sets, --n and --methods are options of the recall section; run gslbench perf recall --sets S --n 10,30")
+    if (sets is not None or sizes is not None or methods is not None or repeat is not None) and "recall" not in chosen:
+        raise InputError("--sets, --n, --methods and --repeat are options of the recall section; "
+                         "run gslbench perf recall --sets S --n 10,30")
     options = {}
     if sets is not None:
         options["sets"] = sets
@@ -38,6 +40,8 @@ def perf_command(sections: list[str], sets: int | None = None, sizes: str | None
         options["sizes"] = [s.strip() for s in sizes.split(",") if s.strip()]
     if methods is not None:
         options["methods"] = [m.strip() for m in methods.split(",") if m.strip()]
+    if repeat is not None:
+        options["repeats"] = repeat
     for name in chosen:
         print(f"== perf: {name} ==", flush=True)
         module = importlib.import_module(SECTIONS[name])

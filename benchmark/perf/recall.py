@@ -15,7 +15,9 @@ folder, the repository root; without them it says so in one line and measures no
   share one fit, so their fit seconds are the same figure: the shortlist is a recall-time
   switch; the Kohonen's fit then builds its per-room lookup tables too). Recall time per set is
   ``prepare`` + ``prepare_fitted`` + ``predict`` of all the sets, divided by their number
-  (preprocessing included, as the harness's ``prepare_ms_per_set`` + ``predict_s``);
+  (preprocessing included, as the harness's ``prepare_ms_per_set`` + ``predict_s``); with
+  ``--repeat R`` the least of R such passes (a shared machine's noise only adds time), every
+  variant alike;
 - one core: BLAS/OpenMP pools, numba and torch limited to one thread for the whole section.
 
 Printed per N and variant: fit seconds, recall ms per set (wall, and CPU time of the process:
@@ -159,6 +161,7 @@ def measure(
     variants: Sequence[Variant],
     seed: int = SEED,
     say: Callable[[Row], None] = lambda row: None,
+    repeats: int = 1,
 ) -> list[Row]:
     """Fit and time every variant on nested room subsets (module docstring).
 
@@ -174,6 +177,8 @@ def measure(
         Variants of one method with the same ``params`` share one fit, in order.
     say : callable
         Called with each row as soon as it is measured.
+    repeats : int
+        Recall passes timed per variant (>= 1); the least wall and CPU time are kept.
     """
     train_runs, y_train = train
     test_runs, y_test = test
@@ -203,6 +208,9 @@ def measure(
             est, fit_s = fitted[key]
             est.set_params(**v.recall_params)
             seconds, cpu, y_pred, X = _recall_time(est, runs_te)
+            for _ in range(repeats - 1):
+                again = _recall_time(est, runs_te)
+                seconds, cpu = min(seconds, again[0]), min(cpu, again[1])
             predictions[v.label] = y_pred
             lists = est.shortlists(X) if callable(getattr(est, "shortlists", None)) else None
             recall = None if lists is None else shortlist_recall(lists, labels_te)
@@ -253,10 +261,12 @@ def chosen_variants(methods: Sequence[str] | None) -> list[Variant]:
 
 
 def main(sets: int = DEFAULT_SETS, sizes: Sequence[str] = DEFAULT_SIZES, root: Path = SHARED_BUILDINGS,
-         methods: Sequence[str] | None = None) -> None:
-    """Print the figures (module docstring); ``methods`` limits the variants to those methods'."""
+         methods: Sequence[str] | None = None, repeats: int = 1) -> None:
+    """Print the figures (module docstring); ``methods`` limits the variants to those methods', ``repeats`` is ``--repeat``."""
     if sets < 1:
         raise InputError(f"--sets {sets}: must be at least 1 test set per N")
+    if repeats < 1:
+        raise InputError(f"--repeat {repeats}: must be at least 1 pass per variant")
     variants = chosen_variants(methods)
     if not root.is_dir():
         print(f"recall: {root} not found (run from the repository root with ../shared beside it); not measured")
@@ -267,12 +277,12 @@ def main(sets: int = DEFAULT_SETS, sizes: Sequence[str] = DEFAULT_SIZES, root: P
     chosen = parse_sizes(sizes, n_rooms)
     print(f"pooled buildings: {n_rooms} rooms, 16 training + {TEST_PER_ROOM} test sets each "
           f"(generated in {time.perf_counter() - start:.0f} s); N = {', '.join(map(str, chosen))}; "
-          f"{sets} test sets timed per N (seed {SEED}); one core", flush=True)
+          f"{sets} test sets timed per N (seed {SEED}); one core; least of {repeats} pass(es)", flush=True)
     tr, te = data.indices("train"), data.indices("test")
     print(HEADER, flush=True)
     with _one_core():
         rows = measure((data.runs("train"), data.labels[tr]), (data.runs("test"), data.labels[te]), chosen, sets,
-                       variants, say=lambda row: print(format_row(row), flush=True))
+                       variants, say=lambda row: print(format_row(row), flush=True), repeats=repeats)
     _print_exponents(rows)
 
 

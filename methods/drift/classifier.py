@@ -67,12 +67,13 @@ class _Maps:
     coarse: Any
     pyramids: Any
 
-    def packed(self) -> Any:
-        """The fine fields packed for the compiled kernel (``placement.PackedFields``), built once."""
+    def __post_init__(self) -> None:
         from gslbench.methods.drift.placement import PackedFields
 
-        if "_packed" not in self.__dict__:
-            object.__setattr__(self, "_packed", PackedFields.pack(self.fine))
+        object.__setattr__(self, "_packed", PackedFields.pack(self.fine))  # with the maps, so that recall never builds it
+
+    def packed(self) -> Any:
+        """The fine fields packed for the compiled kernel (``placement.PackedFields``), built with the maps."""
         return self.__dict__["_packed"]
 
 

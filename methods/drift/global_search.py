@@ -216,7 +216,7 @@ def _runs(key, cc, cells, weights, counts):
         counts[a] = m
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _sums4(values, flat, weights, n, s0, s1, s2, s3, out):
     """Sums over the cloud's cells (``flat``: ``iy * W + ix``) of weight x ``values[start + flat]``, for four starts at once.
 
@@ -247,7 +247,7 @@ def _workspace(n_top, levels):
             f4[0], f4[1], i4[0], i4[1], i4[2], i4[3], i4[4], i4[5])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _ascending(b, n, order):
     """``order[:n]``: the indices of ``b[:n]`` in ascending order (insertion sort, no allocation; n is small)."""
     for i in range(n):

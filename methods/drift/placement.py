@@ -154,15 +154,22 @@ def rigid_search_rotated(px, py, base, angles, shifts, values, x0, y0, inv_h):
             _cells(ux, rx + xs[q], x0, inv_h, nx, 1, cols[q])
         for q in range(ys.shape[0]):
             _cells(uy, ry + ys[q], y0, inv_h, ny, nx, rows[q])
+        n_x = xs.shape[0]
         for b in range(ys.shape[0]):
             row = rows[b]
-            for q in range(xs.shape[0]):
-                col = cols[q]
-                total = 0.0
+            for q in range(0, n_x, 2):  # two shifts per pass: two independent sums, each in point order
+                col0, col1 = cols[q], cols[min(q + 1, n_x - 1)]
+                t0 = t1 = 0.0
                 for k in range(n):
-                    if row[k] >= 0 and col[k] >= 0:
-                        total += flat[row[k] + col[k]]
-                sums[b, q] = total
+                    r = row[k]
+                    if r >= 0:
+                        if col0[k] >= 0:
+                            t0 += flat[r + col0[k]]
+                        if col1[k] >= 0:
+                            t1 += flat[r + col1[k]]
+                sums[b, q] = t0
+                if q + 1 < n_x:
+                    sums[b, q + 1] = t1
         for m in range(shifts.shape[0]):
             sc = sums[y_of[m], x_of[m]]
             if sc > best:
