@@ -293,7 +293,7 @@ def _best_lag(values, offset, ny, nx, H, W, flat, weights, n, cc, size, init_y, 
     best, bkey, bly, blx = -np.inf, 0, init_y, init_x
     y_lo, y_hi = max(init_y - 1, -cc), min(init_y + 1, ny - 1)
     x_lo, x_hi = max(init_x - 1, -cc), min(init_x + 1, nx - 1)
-    n_warm = (y_hi - y_lo + 1) * (x_hi - x_lo + 1)
+    n_warm = min(8, (y_hi - y_lo + 1) * (x_hi - x_lo + 1))  # the 3 x 3 lags but the last: two passes of four
     for k0 in range(0, n_warm, 4):  # warm start: the exact scores of the lags around the hint, four per pass
         for q in range(4):
             k = min(k0 + q, n_warm - 1)
