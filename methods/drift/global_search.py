@@ -183,19 +183,32 @@ def cloud_cells(points: np.ndarray, radius: float, cell: float, angles: np.ndarr
     """
     cc = int(np.ceil(2 * radius / cell))
     centre = points.mean(axis=0)
-    c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
-    dx, dy = points[:, 0] - centre[0], points[:, 1] - centre[1]
-    qx, qy = c * dx - s * dy, s * dx + c * dy
-    ix = np.floor((qx + radius) / cell).astype(np.int64)
-    iy = np.floor((qy + radius) / cell).astype(np.int64)
-    inside = (ix >= 0) & (ix < cc) & (iy >= 0) & (iy < cc)
-    key = np.where(inside, iy * cc + ix, cc * cc)
+    key = np.empty((len(angles), len(points)), dtype=np.int64)
+    _cell_keys(np.ascontiguousarray(points[:, 0], dtype=np.float64), np.ascontiguousarray(points[:, 1], dtype=np.float64),
+               float(centre[0]), float(centre[1]), np.cos(angles), np.sin(angles), float(radius), float(cell), cc, key)
     key.sort(axis=1)
     cells = np.zeros((key.shape[0], key.shape[1], 2), dtype=np.int64)
     weights = np.zeros(key.shape)
     counts = np.zeros(key.shape[0], dtype=np.int64)
     _runs(key, cc, cells, weights, counts)
     return cells, weights, counts
+
+
+@numba.njit(cache=True)
+def _cell_keys(px, py, cx, cy, cos, sin, radius, cell, cc, key):
+    """``key[a, k]``: point k's cell ``iy * cc + ix`` under angle a (``cc * cc`` outside the square).
+
+    The point ``(c dx - s dy, s dx + c dy)`` (``dx = x - cx``, ...) is binned at
+    ``floor((q + radius) / cell)``: numpy's elementwise arithmetic, the same floats (the
+    cosines and sines come from numpy).
+    """
+    for a in range(key.shape[0]):
+        c, s = cos[a], sin[a]
+        for k in range(px.shape[0]):
+            dx, dy = px[k] - cx, py[k] - cy
+            ix = int(np.floor((c * dx - s * dy + radius) / cell))
+            iy = int(np.floor((s * dx + c * dy + radius) / cell))
+            key[a, k] = iy * cc + ix if 0 <= ix < cc and 0 <= iy < cc else cc * cc
 
 
 @numba.njit(cache=True)
