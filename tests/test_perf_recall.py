@@ -65,23 +65,25 @@ def test_perf_recall_times_only_the_named_methods_and_refuses_unknown_ones(capsy
     assert "--methods" in capsys.readouterr().err
 
 
-def test_perf_recall_repeats_keep_the_least_time_and_refuse_none(tmp_path, monkeypatch):
-    """With repeats, each variant's recall is timed that many times and the least time is the row's."""
+def test_perf_recall_repeats_keep_the_least_time_interleaved_and_refuse_none(tmp_path, monkeypatch):
+    """With repeats, every variant's recall is timed that many times, the passes interleaved, the least time kept."""
     import gslbench.benchmark.perf.recall as recall
 
     passes = []
     timed = recall._recall_time
 
     def counted(est, runs):
-        passes.append(len(runs))
+        passes.append(type(est).__name__)
         seconds, cpu, y, X = timed(est, runs)
         return 10.0 - len(passes), 10.0 - len(passes), y, X  # each pass "faster" than the one before
 
     monkeypatch.setattr(recall, "_recall_time", counted)
     train_runs, y_train, test_runs, y_test = tiny_rooms(train_per_room=2, test_per_room=1)
-    rows = measure((train_runs, y_train), (test_runs, y_test), [2], 2, [Variant("scancontext", "scancontext", {}, {})],
-                   repeats=3)
-    assert len(passes) == 3 and rows[0].ms_per_set == rows[0].cpu_ms_per_set == (10.0 - 3) / 2 * 1e3
+    variants = [Variant("scancontext", "scancontext", {}, {}), Variant("driftmatch", "driftmatch", {"map_passes": 1}, {})]
+    rows = measure((train_runs, y_train), (test_runs, y_test), [2], 2, variants, repeats=3)
+    scan, drift = "ScanContextClassifier", "DriftMatchClassifier"
+    assert passes == [scan, drift] * 3
+    assert [r.cpu_ms_per_set for r in rows] == [(10.0 - 5) / 2 * 1e3, (10.0 - 6) / 2 * 1e3]  # each its last, least pass
     with pytest.raises(InputError, match="--repeat"):
         main(root=tmp_path, repeats=0)
     assert cli_main(["perf", "rfnn", "--repeat", "2"]) == 2

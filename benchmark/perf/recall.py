@@ -17,7 +17,7 @@ folder, the repository root; without them it says so in one line and measures no
   ``prepare`` + ``prepare_fitted`` + ``predict`` of all the sets, divided by their number
   (preprocessing included, as the harness's ``prepare_ms_per_set`` + ``predict_s``); with
   ``--repeat R`` the least of R such passes (a shared machine's noise only adds time), every
-  variant alike;
+  variant alike, the passes interleaved (every variant's second after every variant's first);
 - one core: BLAS/OpenMP pools, numba and torch limited to one thread for the whole section.
 
 Printed per N and variant: fit seconds, recall ms per set (wall, and CPU time of the process:
@@ -178,7 +178,8 @@ def measure(
     say : callable
         Called with each row as soon as it is measured.
     repeats : int
-        Recall passes timed per variant (>= 1); the least wall and CPU time are kept.
+        Recall passes timed per variant (>= 1), interleaved across the variants of one N; the
+        least wall and CPU time are kept (each variant's rows then come after all its N's passes).
     """
     train_runs, y_train = train
     test_runs, y_test = test
@@ -197,6 +198,8 @@ def measure(
         runs_te, labels_te = [test_runs[i] for i in te], relabel[y_test[te]]
         fitted: dict[tuple[str, str], tuple[Any, float]] = {}
         predictions: dict[str, np.ndarray] = {}
+        timed: list[tuple[Variant, Any, list[float]]] = []  # variant, its estimator, [least wall, least CPU]
+        pending: list[tuple[Variant, float, np.ndarray, np.ndarray | None]] = []
         for v in variants:
             key = (v.method, repr(sorted(v.params.items())), v.baseline)
             if key not in fitted:
@@ -208,11 +211,16 @@ def measure(
             est, fit_s = fitted[key]
             est.set_params(**v.recall_params)
             seconds, cpu, y_pred, X = _recall_time(est, runs_te)
-            for _ in range(repeats - 1):
-                again = _recall_time(est, runs_te)
-                seconds, cpu = min(seconds, again[0]), min(cpu, again[1])
             predictions[v.label] = y_pred
             lists = est.shortlists(X) if callable(getattr(est, "shortlists", None)) else None
+            timed.append((v, est, [seconds, cpu]))
+            pending.append((v, fit_s, y_pred, lists))
+        for _ in range(repeats - 1):  # interleaved: a slow spell of a shared machine falls on every variant alike
+            for v, est, least in timed:
+                est.set_params(**v.recall_params)
+                again = _recall_time(est, runs_te)
+                least[0], least[1] = min(least[0], again[0]), min(least[1], again[1])
+        for (v, fit_s, y_pred, lists), (_, _, (seconds, cpu)) in zip(pending, timed):
             recall = None if lists is None else shortlist_recall(lists, labels_te)
             differs = None if v.twin not in predictions else int(np.sum(predictions[v.twin] != y_pred))
             row = Row(n, v.label, fit_s, seconds / len(te) * 1e3, cpu / len(te) * 1e3, float(np.mean(y_pred == labels_te)), recall,
