@@ -126,6 +126,7 @@ EDITS = {
     "y_pred a label too large": ("y_pred", "[99, 0, 0, 0, 0, 0, 0, 0, 0, 0]", "column y_pred: a label outside"),
     "y_pred too short": ("y_pred", "[0]", "column y_pred: 1 labels for"),
     "y_pred not labels": ("y_pred", '["a", 1]', "column y_pred: not a list of integer labels"),
+    "y_pred booleans": ("y_pred", "[true, 0, 0, 0, 0, 0, 0, 0, 0, 0]", "column y_pred: not a list of integer labels"),
     "rooms not a list": ("rooms", '"office-a"', "column rooms: not a JSON list"),
     "rooms emptied": ("rooms", "[]", "column y_true: a label outside"),
     "accuracy 0.99": ("accuracy", "0.99", "column accuracy: 0.99, but its y_true and y_pred give"),

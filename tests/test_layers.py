@@ -19,6 +19,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from gslbench.datasets.source import source_entry_points
 from gslbench.methods.base import method_entry_points
 
@@ -99,6 +101,7 @@ def test_the_report_never_imports_the_cli():
     assert hits == []
 
 
+@pytest.mark.slow  # imports every module (torch, matplotlib, ...) in a fresh interpreter: about 8 s
 def test_importing_every_module_loads_no_plugin():
     script = (
         "import importlib, importlib.metadata as md, pkgutil\n"

@@ -99,8 +99,9 @@ def leaderboard(reports: Path) -> str:
         title, commit = _report_facts(folder / "report.md")
         everything = _ranked(folder)
         # methods that know the floor plan are another information regime (issue 16): never ranked
-        plan = [r for r in everything if knows_floor_plan(r["method"])]
-        ranked = [r for r in everything if not knows_floor_plan(r["method"])] or everything
+        knows = {m: knows_floor_plan(m) for m in {r["method"] for r in everything}}
+        plan = [r for r in everything if knows[r["method"]]]
+        ranked = [r for r in everything if not knows[r["method"]]] or everything
         best = ranked[0] if ranked else None
         second = next((r for r in ranked if best and r["method"] != best["method"]), None)
         reference = plan[0] if plan and ranked is not everything else None

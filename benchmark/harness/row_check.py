@@ -30,11 +30,12 @@ ACCURACY_TOLERANCE = 1e-9
 
 
 def _items_ok(items: list[Any], expected: str) -> bool:
+    """Whether every item is of the kind (exact types: JSON gives no subclasses but ``bool`` of ``int``)."""
     if expected == "text":
-        return all(isinstance(v, str) for v in items)
+        return all(type(v) is str for v in items)
     if expected == "label":
-        return all(isinstance(v, int) and not isinstance(v, bool) for v in items)
-    return all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in items)
+        return all(type(v) is int for v in items)
+    return all(type(v) is float or type(v) is int or v is None for v in items)
 
 
 def _parse(value: Any, kind: str) -> list[Any] | str:
@@ -70,7 +71,9 @@ def check_rows(frame: pd.DataFrame, path: Path, table: str = "results") -> None:
     if "status" not in frame:
         return
     columns = [c for c in LIST_COLUMNS if c in frame]
-    for _, row in frame[frame["status"] == "ok"].iterrows():
+    ok = frame[frame["status"] == "ok"]
+    accuracies = pd.to_numeric(ok["accuracy"], errors="coerce") if "accuracy" in ok else pd.Series(math.nan, index=ok.index)
+    for row, accuracy in zip(ok.to_dict("records"), accuracies):  # plain dicts: a Series per row is slow
         where = f"{path}: table {table}, row {row.get('method')} seed {row.get('seed')} condition {row.get('condition')}"
         fix = "the file was edited by hand: restore it or rerun into another --out"
         lists: dict[str, list[Any]] = {}
@@ -93,7 +96,6 @@ def check_rows(frame: pd.DataFrame, path: Path, table: str = "results") -> None:
             if classes is not None and any(not -1 <= v < n_classes for v in lists[column]):
                 raise InputError(f"{where}, column {column}: a label outside -1 .. {n_classes - 1} (rooms has {n_classes}); {fix}")
         known = [t >= 0 for t in lists["y_true"]]
-        accuracy = pd.to_numeric(pd.Series([row.get("accuracy")]), errors="coerce").iloc[0]
         if any(known) and not math.isnan(accuracy):
             given = sum(t == p for t, p, k in zip(lists["y_true"], lists["y_pred"], known) if k) / sum(known)
             if abs(given - accuracy) > ACCURACY_TOLERANCE:

@@ -20,7 +20,7 @@ import pandas as pd
 
 from gslbench.benchmark.report import data as rd
 from gslbench.benchmark.report.paired import paired_test
-from gslbench.benchmark.report.regimes import knows_floor_plan
+from gslbench.benchmark.report.regimes import with_floor_plan
 
 #: columns of :func:`by_method`
 METHOD_COLUMNS = ["results", "method", "params", "variant", "seeds", "datasets", "not_ok", "sets", "accuracy_pct",
@@ -122,7 +122,7 @@ def resolve_variant(table: pd.DataFrame, name: str) -> pd.Series | None:
     if table.empty:
         return None
     if name == "best":
-        ranked = table[~table["method"].map(knows_floor_plan)]
+        ranked = table[~with_floor_plan(table)]
         return (ranked if len(ranked) else table).iloc[0]
     for column in ("variant", "method"):
         hit = table[table[column] == name]
