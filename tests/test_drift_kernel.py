@@ -10,7 +10,8 @@ from gslbench.methods.drift.classifier import DriftMatchClassifier
 from gslbench.methods.drift.fields import Field, rigid_search
 from gslbench.methods.drift.frontier import FrontierMatchClassifier
 from gslbench.methods.drift.global_search import CoarsePyramids, _best_lags, cloud_cells
-from gslbench.methods.drift.placement import numpy_sum, rigid_search_rotated
+from gslbench.methods.drift.placement import rigid_search_rotated
+from gslbench.methods.exact_sum import numpy_sum
 from gslbench.methods.tiny_rooms import tiny_rooms
 
 

@@ -16,6 +16,7 @@ from gslbench.methods.kohonen.fine_shift import (
 )
 from gslbench.methods.kohonen.fine_shift_table import DistanceTable
 from gslbench.methods.kohonen.classifier import KohonenClassifier
+from gslbench.methods.exact_sum import numpy_sum
 from gslbench.methods.kohonen.nearest_node import CellIndex, all_node_distances, compiled_score, shifted_cell_sum
 
 
@@ -103,12 +104,15 @@ def test_shifted_cell_sum_is_numpys_sum_of_distances_even_on_cell_edges():
             a, b = np.rint(shifts[k] / step).astype(np.int64)
             q = pts + shifts[k]
             numpy = np.sqrt(((q[:, None, :] - nodes[None]) ** 2).sum(-1).min(axis=1))
+            slots = rng.permutation(len(pts))
+            dist = np.full(len(pts), np.nan)
             total = shifted_cell_sum(xs, ys, fi, fj, a, b, shifts[k][0], shifts[k][1], table.cell_bits, nx, ny,
-                                     *cells.shape, cells.pairs[room], cells.starts[room], cells.members)
+                                     *cells.shape, cells.pairs[room], cells.starts[room], cells.members, slots, dist)
             expected = 0.0
             for d in numpy:  # the same sequential sum
                 expected += d
             assert total == expected
+            assert np.array_equal(dist[slots], numpy)  # each distance written to its slot
 
 
 def test_block_sums_bound_each_block_and_add_up():
@@ -196,3 +200,11 @@ def test_real_clouds_match_the_oracle(small_dataset):
             score, index = oracle(cloud, nodes, km.shifts_, km.rotations_)
             assert scores[i, room] == score
             assert np.array_equal(moved.shifts[i, room], km.shifts_[index])
+
+
+def test_numpy_sum_over_the_count_is_numpys_mean():
+    """The fine shift's exact score: numpy's mean of the distances, reproduced in the compiled kernel."""
+    rng = np.random.default_rng(12)
+    for n in (1, 7, 8, 127, 128, 129, 1000, 2531, 5000):
+        d = rng.gamma(0.5, 0.05, n)
+        assert numpy_sum(d) / n == d.mean(), n

@@ -24,6 +24,7 @@ import numba
 import numpy as np
 
 from gslbench.methods.drift.fields import Field, _sum_values, chain_search
+from gslbench.methods.exact_sum import numpy_sum
 
 
 @dataclass(frozen=True)
@@ -55,32 +56,6 @@ class PackedFields:
         shapes = np.array([f.values.shape for f in fields], dtype=np.int64).reshape(-1, 2)
         geometry = np.array([[f.x0, f.y0, 1.0 / f.cell] for f in fields], dtype=np.float64).reshape(-1, 3)
         return cls(values, offsets, shapes, geometry)
-
-
-@numba.njit(cache=True)
-def numpy_sum(a):
-    """``np.sum`` of a contiguous float64 vector, numpy's pairwise summation reproduced bit for bit."""
-    n = a.shape[0]
-    if n < 8:
-        res = 0.0
-        for i in range(n):
-            res += a[i]
-        return res
-    if n <= 128:
-        r = a[:8].copy()
-        i = 8
-        while i < n - (n % 8):
-            for j in range(8):
-                r[j] += a[i + j]
-            i += 8
-        res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
-        while i < n:
-            res += a[i]
-            i += 1
-        return res
-    n2 = n // 2
-    n2 -= n2 % 8
-    return numpy_sum(a[:n2]) + numpy_sum(a[n2:])
 
 
 @numba.njit(cache=True)

@@ -25,9 +25,9 @@ The fast search (:func:`fine_shift_search`) gives the same candidate and the sam
    best score found. A candidate is scored block by block and dropped as soon as its exact
    partial sum plus the lower bound of its remaining blocks exceeds the best score found (so
    it cannot win or tie). Every candidate that could beat or tie the best is therefore scored
-   to the end, and those within rounding of the best exactly (per-point distances from
-   :mod:`gslbench.methods.kohonen.nearest_node`, bit-identical to numpy's, averaged by numpy), so the argmin
-   and its tie-break are the brute force's.
+   to the end, exactly (per-point distances from :mod:`gslbench.methods.kohonen.nearest_node`,
+   bit-identical to numpy's, averaged as numpy averages them: :mod:`gslbench.methods.exact_sum`),
+   so the argmin and its tie-break are the brute force's.
 """
 
 from __future__ import annotations
@@ -40,6 +40,7 @@ import numba
 import numpy as np
 
 from gslbench.methods.kohonen.fine_shift_table import DistanceTable
+from gslbench.methods.exact_sum import numpy_sum
 from gslbench.methods.kohonen.nearest_node import shifted_cell_sum
 
 
@@ -145,7 +146,8 @@ def _sum_error_bound(n_points: int, score: float | np.ndarray) -> float | np.nda
 def _refine(xs: np.ndarray, ys: np.ndarray, fi: np.ndarray, fj: np.ndarray, shifts: np.ndarray, steps: np.ndarray,
             sums: np.ndarray, slack: np.ndarray, quantum: float, block_starts: np.ndarray, nx: np.ndarray,
             ny: np.ndarray, node_starts: np.ndarray, bits: int, ncx: int, ncy: int, pairs: np.ndarray,
-            starts: np.ndarray, members: np.ndarray, out: np.ndarray) -> tuple[int, int]:
+            starts: np.ndarray, members: np.ndarray, slots: np.ndarray, dist: np.ndarray,
+            out: np.ndarray) -> tuple[int, int]:
     """Score, room by room, the candidates that can win, in increasing order of their lower bound.
 
     ``xs[r], ys[r]`` are the cloud under rotation r, its points in that rotation's block order,
@@ -163,7 +165,10 @@ def _refine(xs: np.ndarray, ys: np.ndarray, fi: np.ndarray, fj: np.ndarray, shif
     sum plus the table's lower bound on the blocks still to go bounds its whole score from
     below, and once that bound exceeds ``best`` it cannot win or tie: it is dropped unfinished.
     A finished candidate's score, summed in sequence (within :func:`_sum_error_bound` of the
-    exact score), goes to ``out[room, c]``; the rest of ``out`` is left alone (NaN).
+    exact score), bounds the best from above; its exact score -- numpy's mean of its per-point
+    distances in the cloud's own order (point k of rotation r's block order is the cloud's
+    point ``slots[r, k]``; ``dist`` is work space of one distance per point) -- goes to
+    ``out[room, c]``; the rest of ``out`` is left alone (NaN).
 
     Returns
     -------
@@ -214,7 +219,7 @@ def _refine(xs: np.ndarray, ys: np.ndarray, fi: np.ndarray, fj: np.ndarray, shif
                 b0, b1 = block_starts[k], block_starts[k + 1]
                 partial += shifted_cell_sum(xs[r, b0:b1], ys[r, b0:b1], fi[r, b0:b1], fj[r, b0:b1], steps[s, 0],
                                             steps[s, 1], shifts[s, 0], shifts[s, 1], bits, rx, ry, ncx, ncy,
-                                            room_pairs, room_starts, members)
+                                            room_pairs, room_starts, members, slots[r, b0:b1], dist)
                 if k < n_blocks - 1:
                     floor = (partial + rest[k]) / n
                     # margin: the rounding of the partial sum, of `rest` and of the exact mean,
@@ -226,7 +231,7 @@ def _refine(xs: np.ndarray, ys: np.ndarray, fi: np.ndarray, fj: np.ndarray, shif
                 n_dropped += 1
                 continue
             score = partial / n
-            out[room, c] = score
+            out[room, c] = numpy_sum(dist) / n  # np.mean of the distances: numpy's pairwise sum, then / n
             best = min(best, score + _sum_error_bound(n, score))
             n_full += 1
     return n_full, n_dropped
@@ -275,11 +280,12 @@ def fine_shift_search(
     every candidate's score from below and above. (2) One compiled pass (:func:`_refine`)
     scores, per room, the candidates that can still win, block by block, dropping each as soon
     as its exact partial sum plus the table's bound on the rest proves it cannot win or tie;
-    the finished ones get a sequential sum, within :func:`_sum_error_bound` of the exact score.
-    (3) Those whose score could still tie or beat the best are scored exactly (numpy's mean of
-    the compiled per-point distances, which equal numpy's, in the cloud's own point order);
-    the lowest score wins, ties going to the lowest candidate index. Steps 2 and 3 find each
-    point's nearest node through the table's :class:`~gslbench.methods.kohonen.nearest_node.CellIndex`.
+    the finished ones get a sequential sum, within :func:`_sum_error_bound` of the exact score
+    (which bounds the best from above), and their exact score (numpy's mean of the compiled
+    per-point distances, which equal numpy's, in the cloud's own point order, by numpy's pairwise
+    sum reproduced: :func:`gslbench.methods.exact_sum.numpy_sum`). (3) The lowest exact score
+    wins, ties going to the lowest candidate index. Step 2 finds each point's nearest node
+    through the table's :class:`~gslbench.methods.kohonen.nearest_node.CellIndex`.
 
     Parameters
     ----------
@@ -307,22 +313,14 @@ def fine_shift_search(
     ny = np.concatenate([nodes[:, 1] for nodes in nodes_per_room])
     node_starts = np.concatenate([[0], np.cumsum([len(nodes) for nodes in nodes_per_room])])
     cells = table.cells
-    sequential = np.full((n_rooms, len(turned) * n_shifts), np.nan)
+    exact = np.full((n_rooms, len(turned) * n_shifts), np.nan)
+    slots = np.stack([b.order for b in blocks])
     n_full, n_dropped = _refine(xs, ys, fi, fj, shifts, steps, sums, slack, table.quantum, blocks[0].block_starts,
                                 nx, ny, node_starts, table.cell_bits, cells.shape[0], cells.shape[1], cells.pairs,
-                                cells.starts, cells.members, sequential)
-    margin = _sum_error_bound(n, sequential)
-    ceiling = np.nanmin(sequential + margin, axis=1)
-    scores = np.full(n_rooms, np.inf)
-    best_index = np.full(n_rooms, -1, dtype=np.int64)
-    dist = np.empty(n)
-    # in increasing (room, candidate) order; NaN (unfinished) compares false
-    for room, k in np.argwhere(sequential - margin <= ceiling[:, None]):
-        moved = turned[k // n_shifts] + shifts[k % n_shifts]
-        nodes = nodes_per_room[room]
-        cells.distances(room, np.ascontiguousarray(moved[:, 0]), np.ascontiguousarray(moved[:, 1]),
-                        np.ascontiguousarray(nodes[:, 0]), np.ascontiguousarray(nodes[:, 1]), dist)
-        s = float(dist.mean())  # numpy's own mean of numpy-identical distances: the exact score
-        if s < scores[room]:  # ascending k: a tie keeps the lower index
-            scores[room], best_index[room] = s, int(k)
+                                cells.starts, cells.members, slots, np.empty(n), exact)
+    # every candidate that could beat or tie the best was finished, so the best exact score among
+    # the finished ones, the lowest index on ties (nanargmin: the first), is the brute force's
+    finished = ~np.isnan(exact).all(axis=1)
+    best_index = np.where(finished, np.nanargmin(np.where(finished[:, None], exact, np.inf), axis=1), -1).astype(np.int64)
+    scores = np.where(finished, exact[np.arange(n_rooms), np.maximum(best_index, 0)], np.inf)
     return FineShiftResult(scores=scores, index=best_index, n_scored=n_full, n_dropped=n_dropped)

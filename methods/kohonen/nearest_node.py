@@ -77,8 +77,8 @@ def cell_distances(xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.ndarra
 @numba.njit(cache=True)
 def shifted_cell_sum(xs: np.ndarray, ys: np.ndarray, fi: np.ndarray, fj: np.ndarray, a: int, b: int, sx: float,
                      sy: float, bits: int, nx: np.ndarray, ny: np.ndarray, ncx: int, ncy: int, pairs: np.ndarray,
-                     starts: np.ndarray, members: np.ndarray) -> float:
-    """Sum, in sequence, of the distances from (xs[p] + sx, ys[p] + sy) to the nearest node (nx, ny).
+                     starts: np.ndarray, members: np.ndarray, slots: np.ndarray, dist: np.ndarray) -> float:
+    """Sum, in sequence, of the distances from (xs[p] + sx, ys[p] + sy) to the nearest node (nx, ny); ``dist[slots[p]]`` gets each.
 
     Each distance is :func:`all_node_distances`' bit for bit. The translation is ``a, b``
     lattice steps (``sx, sy`` its value in metres) and ``fi[p], fj[p]`` is point p's lattice
@@ -86,7 +86,8 @@ def shifted_cell_sum(xs: np.ndarray, ys: np.ndarray, fi: np.ndarray, fj: np.ndar
     ``((fi[p] + a) >> bits, (fj[p] + b) >> bits)`` up to float64 rounding (about 1e-14 m),
     which :class:`CellIndex` covers; no division per point. ``ncx ... members`` are one room's
     :class:`CellIndex` fields (``pairs`` and ``starts`` that room's rows); points off the grid
-    are compared with every node.
+    are compared with every node. Point p's distance is also written to ``dist[slots[p]]`` (its
+    place in the cloud's own order, for numpy's mean of them).
     """
     total = 0.0
     for p in range(xs.shape[0]):
@@ -104,21 +105,23 @@ def shifted_cell_sum(xs: np.ndarray, ys: np.ndarray, fi: np.ndarray, fj: np.ndar
                 dx = x - nx[q1]
                 dy = y - ny[q1]
                 d1 = dx * dx + dy * dy
-                total += math.sqrt(min(d0, d1))
-                continue
-            best = np.inf
-            for m in range(starts[c], starts[c + 1]):
-                q = members[m]
-                dx = x - nx[q]
-                dy = y - ny[q]
-                best = min(best, dx * dx + dy * dy)
+                best = min(d0, d1)
+            else:
+                best = np.inf
+                for m in range(starts[c], starts[c + 1]):
+                    q = members[m]
+                    dx = x - nx[q]
+                    dy = y - ny[q]
+                    best = min(best, dx * dx + dy * dy)
         else:  # off the index: every node
             best = np.inf
             for q in range(nx.shape[0]):
                 dx = x - nx[q]
                 dy = y - ny[q]
                 best = min(best, dx * dx + dy * dy)
-        total += math.sqrt(best)
+        d = math.sqrt(best)
+        dist[slots[p]] = d
+        total += d
     return total
 
 
