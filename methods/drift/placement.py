@@ -9,8 +9,8 @@ compiled call per run over all rooms and candidates, with the same arithmetic in
 (the same compiled :func:`~gslbench.methods.drift.fields.chain_search` and
 :func:`~gslbench.methods.drift.fields._sum_values`; :func:`rigid_search_rotated` is
 :func:`~gslbench.methods.drift.fields.rigid_search` with each rotation of the points computed
-once instead of once per shift, the same floats; numpy's pairwise sum reproduced for the per-leg
-penalty), so that it returns the same scores to
+once instead of once per shift and each point's cell once per shift coordinate, the same floats;
+numpy's pairwise sum reproduced for the per-leg penalty), so that it returns the same scores to
 the last bit. One saving is provably equivalent: a candidate equal to an earlier one of its room
 (a room with fewer local maxima than ``candidates`` repeats its best) gives the same score, which
 cannot beat the earlier one under the strict ``>``, so it is not refined again. ``docs/speed.md``.
