@@ -78,7 +78,10 @@ def test_cell_index_finds_the_nearest_node_bit_for_bit():
     for room, nodes in enumerate(maps):
         nx, ny = np.ascontiguousarray(nodes[:, 0]), np.ascontiguousarray(nodes[:, 1])
         via_cells, via_all = np.empty(len(pts)), np.empty(len(pts))
-        index.distances(room, xs, ys, nx, ny, via_cells)
+        fi = np.floor((xs + 1.0) / index.cell_m).astype(np.int64)  # each point's index cell, no shift
+        fj = np.floor((ys + 1.0) / index.cell_m).astype(np.int64)
+        shifted_cell_sum(xs, ys, fi, fj, 0, 0, 0.0, 0.0, 0, nx, ny, *index.shape, index.pairs[room], index.starts[room],
+                         index.members, np.arange(len(pts)), via_cells)
         all_node_distances(xs, ys, nx, ny, via_all)
         numpy = np.sqrt(((pts[:, None, :] - nodes[None]) ** 2).sum(-1).min(axis=1))
         assert np.array_equal(via_cells, numpy) and np.array_equal(via_all, numpy)

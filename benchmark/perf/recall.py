@@ -198,8 +198,7 @@ def measure(
         runs_te, labels_te = [test_runs[i] for i in te], relabel[y_test[te]]
         fitted: dict[tuple[str, str], tuple[Any, float]] = {}
         predictions: dict[str, np.ndarray] = {}
-        timed: list[tuple[Variant, Any, list[float]]] = []  # variant, its estimator, [least wall, least CPU]
-        pending: list[tuple[Variant, float, np.ndarray, np.ndarray | None]] = []
+        passes: list[tuple[Variant, Any, float, np.ndarray, np.ndarray | None, list[float]]] = []  # ..., [least wall, CPU]
         for v in variants:
             key = (v.method, repr(sorted(v.params.items())), v.baseline)
             if key not in fitted:
@@ -213,14 +212,13 @@ def measure(
             seconds, cpu, y_pred, X = _recall_time(est, runs_te)
             predictions[v.label] = y_pred
             lists = est.shortlists(X) if callable(getattr(est, "shortlists", None)) else None
-            timed.append((v, est, [seconds, cpu]))
-            pending.append((v, fit_s, y_pred, lists))
+            passes.append((v, est, fit_s, y_pred, lists, [seconds, cpu]))
         for _ in range(repeats - 1):  # interleaved: a slow spell of a shared machine falls on every variant alike
-            for v, est, least in timed:
+            for v, est, *_, least in passes:
                 est.set_params(**v.recall_params)
                 again = _recall_time(est, runs_te)
                 least[0], least[1] = min(least[0], again[0]), min(least[1], again[1])
-        for (v, fit_s, y_pred, lists), (_, _, (seconds, cpu)) in zip(pending, timed):
+        for v, _, fit_s, y_pred, lists, (seconds, cpu) in passes:
             recall = None if lists is None else shortlist_recall(lists, labels_te)
             differs = None if v.twin not in predictions else int(np.sum(predictions[v.twin] != y_pred))
             row = Row(n, v.label, fit_s, seconds / len(te) * 1e3, cpu / len(te) * 1e3, float(np.mean(y_pred == labels_te)), recall,

@@ -39,8 +39,8 @@ from typing import Sequence
 import numba
 import numpy as np
 
-from gslbench.methods.kohonen.fine_shift_table import DistanceTable
 from gslbench.methods.exact_sum import numpy_sum
+from gslbench.methods.kohonen.fine_shift_table import DistanceTable
 from gslbench.methods.kohonen.nearest_node import shifted_cell_sum
 
 

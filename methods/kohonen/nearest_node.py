@@ -42,39 +42,6 @@ def all_node_distances(xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.nd
 
 
 @numba.njit(cache=True)
-def cell_distances(xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.ndarray, x0: float, y0: float,
-                    cell: float, ncy: int, starts: np.ndarray, members: np.ndarray, out: np.ndarray) -> None:
-    """As :func:`all_node_distances`, comparing each point only with its cell's candidate nodes.
-
-    ``x0, y0, cell, ncy, starts, members`` are one room's :class:`CellIndex` fields
-    (``starts`` that room's row); points off the grid are compared with every node.
-    """
-    n_cells = starts.shape[0] - 1
-    ncx = n_cells // ncy
-    for p in range(xs.shape[0]):
-        fx = (xs[p] - x0) / cell
-        fy = (ys[p] - y0) / cell
-        best = np.inf
-        if 0.0 <= fx < ncx and 0.0 <= fy < ncy:
-            c = int(fx) * ncy + int(fy)
-            for m in range(starts[c], starts[c + 1]):
-                q = members[m]
-                dx = xs[p] - nx[q]
-                dy = ys[p] - ny[q]
-                d = dx * dx + dy * dy
-                if d < best:
-                    best = d
-        else:  # off the index: every node
-            for q in range(nx.shape[0]):
-                dx = xs[p] - nx[q]
-                dy = ys[p] - ny[q]
-                d = dx * dx + dy * dy
-                if d < best:
-                    best = d
-        out[p] = math.sqrt(best)
-
-
-@numba.njit(cache=True)
 def shifted_cell_sum(xs: np.ndarray, ys: np.ndarray, fi: np.ndarray, fj: np.ndarray, a: int, b: int, sx: float,
                      sy: float, bits: int, nx: np.ndarray, ny: np.ndarray, ncx: int, ncy: int, pairs: np.ndarray,
                      starts: np.ndarray, members: np.ndarray, slots: np.ndarray, dist: np.ndarray) -> float:
@@ -211,11 +178,6 @@ class CellIndex:
         pairs = np.where((counts <= 2)[..., None], np.stack([first, last], axis=-1), -1).astype(np.int32)
         return cls(origin=np.asarray(origin, dtype=np.float64), cell_m=float(cell_m), shape=(ncx, ncy),
                    starts=starts, members=members, pairs=pairs)
-
-    def distances(self, room: int, xs: np.ndarray, ys: np.ndarray, nx: np.ndarray, ny: np.ndarray, out: np.ndarray) -> None:
-        """``out[p]`` = distance from (xs[p], ys[p]) to room ``room``'s nearest node (nx, ny)."""
-        cell_distances(xs, ys, nx, ny, self.origin[0], self.origin[1], self.cell_m, self.shape[1],
-                        self.starts[room], self.members, out)
 
     @property
     def mean_candidates(self) -> float:
